@@ -1,0 +1,53 @@
+// The cell grid: square cells at least one granule diameter wide, so a granule's collision
+// partners are in its own and the 8 neighbouring cells. Disks wider than a cell (the
+// intruder) are not in the grid; the engine checks them against every disk. The bottom and
+// top rows extend to -inf / +inf, so a disk is always in some cell, whatever the amplitude.
+// Cells are intrusive doubly linked lists (head per cell, next/prev per disk): O(1) moves.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace vibrobed {
+
+class CellGrid {
+ public:
+  static constexpr std::int32_t kNone = -1;
+
+  /// width_m is split into floor(width_m / min_cell_m) columns; rows of the same size cover
+  /// [y_bottom_m, y_top_m].
+  void reset(std::size_t num_disks, double width_m, double min_cell_m, double y_bottom_m,
+             double y_top_m, bool periodic_x);
+
+  int cols() const { return cols_; }
+  int rows() const { return rows_; }
+  double cell_m() const { return cell_m_; }
+  double y_bottom_m() const { return y_bottom_; }
+  bool periodic() const { return periodic_; }
+
+  int col_of(double x) const;
+  int row_of(double y) const;
+  int cell(int col, int row) const { return row * cols_ + col; }
+  int col(int cell) const { return cell % cols_; }
+  int row(int cell) const { return cell / cols_; }
+  double col_left_m(int col) const { return col * cell_m_; }
+  double row_bottom_m(int row) const { return y_bottom_ + row * cell_m_; }
+
+  void insert(std::int32_t disk, int cell);
+  void remove(std::int32_t disk);
+  void move(std::int32_t disk, int cell) {
+    remove(disk);
+    insert(disk, cell);
+  }
+  std::int32_t head(int cell) const { return head_[cell]; }
+  std::int32_t next(std::int32_t disk) const { return next_[disk]; }
+  int cell_of(std::int32_t disk) const { return cell_of_[disk]; }
+
+ private:
+  int cols_ = 0, rows_ = 0;
+  double cell_m_ = 0.0, y_bottom_ = 0.0, width_ = 0.0;
+  bool periodic_ = false;
+  std::vector<std::int32_t> head_, next_, prev_, cell_of_;
+};
+
+}  // namespace vibrobed

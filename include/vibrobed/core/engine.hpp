@@ -1,0 +1,198 @@
+// The event-driven engine: advances a 2D bed of hard disks exactly, event by event.
+//
+// Each disk carries a local clock: its state is stored at the time of its last event and
+// brought forward only when an event touches it (ballistic flight under gravity in between).
+// The calendar holds each disk's next event (pair, floor, ceiling, side wall, cell crossing);
+// an event whose partner has collided since it was predicted is stale (collision counters)
+// and only causes a re-prediction. Global events (vibration changes, intruder insertion) are
+// kept apart. See DESIGN.md section 3 and docs/engine.md.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "vibrobed/core/cell_grid.hpp"
+#include "vibrobed/core/collision_law.hpp"
+#include "vibrobed/core/event_calendar.hpp"
+#include "vibrobed/core/floor_motion.hpp"
+#include "vibrobed/core/scene.hpp"
+#include "vibrobed/core/types.hpp"
+
+namespace vibrobed {
+
+/// Thrown when the event rate explodes (a Zeno cascade): the run stops with a report
+/// instead of hanging.
+class CollapseError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class EventType : std::uint8_t { Pair, Floor, Ceiling, Wall, CellCrossing, Recheck, None };
+const char* to_string(EventType type);
+
+/// Events processed, by type. `stale` counts calendar entries found outdated (not events).
+struct EventCounts {
+  std::uint64_t pair = 0, floor = 0, ceiling = 0, wall = 0, cell_crossing = 0, other = 0;
+  std::uint64_t stale = 0;
+  std::uint64_t total() const { return pair + floor + ceiling + wall + cell_crossing + other; }
+};
+
+struct RunStats {
+  EventCounts events;
+  std::uint64_t overlap_repairs = 0;      ///< pairs found overlapping and closing, collided now
+  std::uint64_t below_floor_repairs = 0;  ///< disks found below the floor, bounced now
+  std::uint64_t restitution_clamps = 0;   ///< Eq. 5 outside [0, 1], clamped
+  std::uint64_t vcrit_activations = 0;    ///< collisions made elastic by the v_crit rule
+  std::uint64_t tc_activations = 0;       ///< collisions made elastic by the TC model
+  std::uint64_t floor_root_iterations = 0;
+  std::uint64_t sliding_collisions = 0;   ///< Coulomb branch taken
+  std::uint64_t floor_lifts = 0;          ///< resting disks lifted off a pushing floor
+  double energy_from_floor_J = 0.0;       ///< kinetic energy change in floor collisions
+  double energy_dissipated_J = 0.0;       ///< kinetic energy lost in pair/static-wall collisions
+  double energy_inserted_J = 0.0;         ///< energy change from removing a granule / inserting
+};
+
+/// A pending or applied vibration change.
+struct VibrationChange {
+  double frequency_hz = 0.0;
+  double amplitude_m = 0.0;
+  double gamma = 0.0;
+  double applies_from_s = 0.0;  ///< simulated time from which it applies
+};
+
+/// Outcome of an intruder request.
+struct IntruderRequest {
+  bool accepted = false;
+  std::string message;  ///< why refused, or what will happen
+};
+
+class Engine {
+ public:
+  /// Validates the scene (throws SceneError) and builds the initial lattice from scene.seed.
+  explicit Engine(const Scene& scene);
+
+  /// Processes every event up to t_s (>= time()), then sets time() = t_s.
+  /// Throws CollapseError when the watchdog trips; the engine is then unusable.
+  void advance_to(double t_s);
+  /// Processes exactly one event (or jumps to it). Returns false when there is none before
+  /// max_time_s. Used by tests that inspect every event.
+  bool step(double max_time_s = kInf);
+
+  double time() const { return now_; }
+  std::size_t num_disks() const { return disks_.size(); }
+  /// State of disk i at time() (brought forward from its local clock; nothing is modified).
+  DiskState disk(std::size_t i) const;
+  std::vector<DiskState> snapshot() const;
+
+  const Scene& scene() const { return scene_; }
+  const FloorMotion& floor() const { return floor_; }
+  double floor_y(double t) const { return floor_.y(t); }
+  double floor_vy(double t) const { return floor_.vy(t); }
+  double gamma() const { return floor_.gamma(scene_.gravity_mps2); }
+  double width_m() const { return width_; }
+  double ceiling_m() const { return ceiling_; }
+  double granule_diameter_m() const { return scene_.granule_diameter_m; }
+
+  /// Requests new vibration parameters. frequency_hz <= 0 keeps the frequency; exactly one
+  /// of gamma / amplitude_m may be > 0 (both <= 0 keeps the amplitude; when the frequency
+  /// changes with gamma given, A follows). Applied at the next instant the floor passes its
+  /// mean height, so y_f stays continuous. Throws std::invalid_argument for bad values.
+  VibrationChange request_vibration(double frequency_hz, double gamma, double amplitude_m);
+  std::optional<VibrationChange> pending_vibration() const { return pending_vibration_; }
+
+  /// Schedules an intruder at time at_s (>= time()): one granule (the highest one then) is
+  /// replaced by a disk of diameter_ratio d0 and mass_ratio m0, at rest, centre height_d0 d0
+  /// above the mean floor, horizontally centred; if the spot overlaps anything then, the
+  /// insertion waits (retrying every 1 ms) until it is free. Refused when the intruder
+  /// cannot fit the box or one is already present or pending.
+  IntruderRequest request_intruder(double diameter_ratio, double mass_ratio, double height_d0,
+                                   double at_s);
+  /// Index of the intruder once inserted.
+  std::optional<std::size_t> intruder_index() const { return intruder_; }
+  double intruder_inserted_at_s() const { return intruder_inserted_at_; }
+  bool intruder_pending() const { return pending_intruder_.has_value(); }
+
+  const RunStats& stats() const { return stats_; }
+  double kinetic_energy_J() const;
+  double potential_energy_J() const;  ///< m g y summed
+  /// E(now) - (E(0) + energy from floor - dissipated + inserted): zero up to round-off.
+  double energy_balance_error_J() const;
+  /// FNV-1a hash of every disk's state at time(): equal hashes, equal trajectories.
+  std::uint64_t state_hash() const;
+
+ private:
+  struct Disk {
+    Vec2 r{0.0, 0.0}, v{0.0, 0.0};  // at t_local
+    double theta = 0.0, omega = 0.0;
+    double t_local = 0.0;
+    double radius = 0.0, mass = 0.0, inertia = 0.0, inv_mass = 0.0, inv_inertia = 0.0;
+    double last_collision = -kInf;
+    std::int64_t image_x = 0;
+    std::uint32_t counter = 0;
+    bool big = false;       // wider than a cell: not in the grid
+    bool intruder = false;
+    // next event
+    double ev_time = kInf;
+    EventType ev_type = EventType::None;
+    std::int32_t ev_partner = -1;
+    std::uint32_t ev_partner_counter = 0;
+    std::int8_t ev_aux = 0;  // wall side / crossing direction
+    bool ev_repair = false;
+  };
+
+  void build_lattice();
+  void setup_grid();
+  void place_in_grid(std::uint32_t i);
+  void advance(std::uint32_t i);
+  Vec2 position_at(const Disk& d, double t) const;
+  Vec2 velocity_at(const Disk& d, double t) const;
+  void predict(std::uint32_t i);
+  void consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& ri, const Vec2& vi,
+                     double shift_x, Disk& di);
+  void process_disk_event(std::uint32_t i);
+  void collide_pair(std::uint32_t i, std::uint32_t j);
+  void collide_boundary(std::uint32_t i, const Vec2& normal, double boundary_vy,
+                        const ContactLaw& law);
+  void lift_off_floor(std::uint32_t i, double floor_vy);
+  void apply_vibration();
+  void try_insert_intruder();
+  void count_event(EventType type);
+  void watchdog();
+  const ContactLaw& pair_law(const Disk& a, const Disk& b) const;
+  const ContactLaw& wall_law(const Disk& a) const;
+  void update_boundary_rows();
+
+  Scene scene_;
+  double now_ = 0.0;
+  double width_ = 0.0, ceiling_ = 0.0, g_ = 0.0;
+  FloorMotion floor_;
+  std::vector<Disk> disks_;
+  std::vector<std::uint32_t> big_disks_;
+  CellGrid grid_;
+  EventCalendar calendar_;
+  int floor_rows_ = 0;    // rows whose disks can touch the floor
+  int ceiling_row_ = 0;   // first row whose disks can touch the ceiling
+  double horizon_s_ = 0.0;  // longest prediction window (Recheck events beyond)
+  bool rotation_ = true;
+  ContactLaw law_gg_, law_gw_, law_ig_, law_iw_;
+
+  std::optional<VibrationChange> pending_vibration_;
+  struct PendingIntruder {
+    double diameter_ratio, mass_ratio, height_d0, at_s;
+  };
+  std::optional<PendingIntruder> pending_intruder_;
+  std::optional<std::size_t> intruder_;
+  double intruder_inserted_at_ = -1.0;
+
+  RunStats stats_;
+  double energy0_J_ = 0.0;
+  // watchdog window
+  double window_start_s_ = 0.0;
+  std::uint64_t window_events_ = 0;
+  std::uint64_t window_limit_ = 0;
+};
+
+}  // namespace vibrobed

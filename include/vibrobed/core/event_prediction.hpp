@@ -1,0 +1,33 @@
+// Event prediction for ballistic disks: all disks feel the same gravity, so a pair's relative
+// motion is linear and its contact time is a quadratic's root; a disk's height is a parabola,
+// so ceiling and cell-row crossings are quadratics too; x is linear. Every function returns
+// the time from now [s] (>= 0), or kInf when the event never happens.
+// The vibrated floor (a sinusoid against a parabola) is in floor_root_finder.hpp.
+#pragma once
+
+#include "vibrobed/core/types.hpp"
+
+namespace vibrobed {
+
+/// Earliest tau >= 0 with |dr + dv tau| = sigma while closing, where dr = r_b - r_a and
+/// dv = v_b - v_a now. A pair that is not closing (dr.dv >= 0) never collides, even when it
+/// overlaps slightly (floating-point overlap after a collision is ignored while receding).
+/// A pair that overlaps or touches and is closing collides now (tau = 0): `*repair` is set
+/// to true when it overlaps (|dr| < sigma), so the caller can count it.
+double pair_contact_time(const Vec2& dr, const Vec2& dv, double sigma, bool* repair = nullptr);
+
+/// y(tau) = y0 + vy tau - g tau^2 / 2 (g >= 0). Earliest tau > 0 at which y rises through
+/// `level` (level above y0, moving up). kInf when it never reaches the level.
+double parabola_rise_time(double y0, double vy, double g, double level);
+
+/// The time at which y(tau) falls through `level` (the later root of y(tau) = level), or
+/// kInf when it never does (g = 0 and vy >= 0). When y0 < level and the disk is still
+/// rising towards the level, this is the fall after reaching it; when y0 < level and it never
+/// reaches the level, kInf — it is already below.
+double parabola_fall_time(double y0, double vy, double g, double level);
+
+/// Linear motion x(tau) = x0 + vx tau: time to reach `level` moving in the direction of vx
+/// (kInf when vx moves away from it or is zero; 0 when already past it moving towards it).
+double linear_time_to(double x0, double vx, double level);
+
+}  // namespace vibrobed

@@ -1,0 +1,129 @@
+// The scene: every physical and numerical parameter of a run. One schema, shared by the
+// YAML loader (io/scene_loader.hpp), the node and the command line. Defaults are the paper's
+// main experiment (Gamma = 3.6, f = 10 Hz, N = 180, d0 = 1.5 mm, W = 30 d0, periodic x) and
+// Table I. Every key is documented with its unit and default in config/main_experiment.yaml.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace vibrobed {
+
+/// Thrown for an invalid scene: the message names the key and what is allowed.
+class SceneError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+  /// An error about one key; `key` is its dotted YAML name ("vibration.gamma").
+  SceneError(std::string key, const std::string& message)
+      : std::runtime_error(message), key_(std::move(key)) {}
+  /// The dotted YAML key the error is about; empty when it is about no single key (syntax).
+  const std::string& key() const noexcept { return key_; }
+
+ private:
+  std::string key_;
+};
+
+/// Collision parameters of one kind of contact (paper Table I).
+struct ContactParams {
+  double mu = 0.2;     ///< Coulomb friction coefficient [-], >= 0
+  double beta0 = 0.0;  ///< maximum tangential restitution [-], in [-1, 1]
+  double e0 = 0.4;     ///< restitution slope of Eq. 5 [-], e(v) = 1 - e0 (v/v0)^0.2, >= 0
+};
+
+/// How the normal restitution depends on the impact speed.
+enum class RestitutionModel {
+  VelocityDependent,  ///< Eq. 5: e(v) = 1 - e0 (v/v0)^0.2, clamped to [0, 1]
+  Constant            ///< e = 1 - e0 for every impact (Eq. 5 at v = v0)
+};
+
+/// Remedy against inelastic collapse.
+enum class CollapseModel {
+  VCrit,  ///< the paper's rule only: e = 1 when the normal impact speed is below v_crit
+  TC      ///< v_crit rule plus Luding-McNamara TC model: e = 1 when either disk collided
+          ///< less than tc_s ago
+};
+
+struct IntruderSpec {
+  bool enabled = false;
+  double insert_time_s = 0.6;  ///< t0: when one granule is replaced by the intruder [s]
+  double diameter_ratio = 15;  ///< d_I / d0 [-]
+  double mass_ratio = 1;       ///< m_I / m0 [-]
+  double height_d0 = 40;       ///< centre height above the mean floor, in d0 [-]
+};
+
+struct Scene {
+  std::string name = "main_experiment";
+
+  // Container
+  double width_d0 = 30;      ///< W / d0 [-]
+  bool periodic_x = true;    ///< true: periodic in x; false: fixed side walls
+  double ceiling_d0 = 200;   ///< ceiling height above the mean floor, in d0 [-]
+
+  // Vibration, Eq. 6: y_f(t) = -Gamma g (2 pi f)^-2 cos(2 pi f t)
+  double frequency_hz = 10.0;   ///< f [Hz], > 0
+  double gamma = 3.6;           ///< Gamma [-], >= 0
+  double gravity_mps2 = 9.8;    ///< g [m/s^2], > 0
+
+  // Granules
+  int num_granules = 180;                ///< N
+  double granule_diameter_m = 1.5e-3;    ///< d0 [m]
+  double granule_mass_kg = 1.0e-5;       ///< m0 [kg]; only mass ratios matter for the dynamics
+  double inertia_factor = 0.5;           ///< q in I = q m a^2 (0.5: uniform disk)
+
+  // Initial state: square lattice, spacing lattice_spacing_d0 * d0, velocity components
+  // uniform in [-initial_speed_mps, initial_speed_mps], no spin.
+  double lattice_spacing_d0 = 2.0;
+  double initial_speed_mps = 0.1;
+  std::uint64_t seed = 1;
+
+  // Collisions (Table I)
+  ContactParams granule_granule{0.2, 0.0, 0.4};
+  ContactParams granule_wall{0.2, 0.0, 0.2};   ///< granule with floor, ceiling, side walls
+  bool intruder_contacts_set = false;          ///< false: intruder uses the granule values
+  ContactParams intruder_granule{0.2, 0.0, 0.4};
+  ContactParams intruder_wall{0.2, 0.0, 0.2};
+  double v0_mps = 1.0;  ///< v0 of Eq. 5 [m/s]
+  RestitutionModel restitution = RestitutionModel::VelocityDependent;
+
+  // Inelastic-collapse avoidance
+  CollapseModel collapse = CollapseModel::TC;
+  double v_crit_mps = 1e-6;  ///< e = 1 below this normal impact speed [m/s], >= 0
+  double tc_s = 1e-5;        ///< TC model contact duration [s], > 0 with CollapseModel::TC
+
+  // Intruder
+  IntruderSpec intruder;
+
+  // Run
+  double duration_s = 2.0;  ///< default run length [s]
+
+  // Numerics
+  double floor_tolerance_m = 1e-12;  ///< floor contact declared when the gap is below this [m]
+  /// Watchdog: a run stops with a CollapseError when more than this many events happen
+  /// per disk within one millisecond of simulated time (a Zeno cascade), instead of hanging.
+  double max_events_per_disk_per_ms = 2000;
+
+  // Output rates used by the node and the batch commands (simulated time)
+  double intruder_rate_hz = 100.0;  ///< ~intruder/state sampling [Hz of sim time]
+  double bed_state_rate_hz = 30.0;  ///< ~bed_state sampling [Hz of sim time]
+
+  // Derived quantities
+  double amplitude_m() const;      ///< A = Gamma g / (2 pi f)^2
+  double width_m() const { return width_d0 * granule_diameter_m; }
+  double ceiling_m() const { return ceiling_d0 * granule_diameter_m; }
+};
+
+/// Checks every key against its allowed range; throws SceneError naming the first bad key,
+/// its value and what is allowed ("granule.diameter_m = -1: must be a finite number > 0").
+/// Errors that involve several keys name all of them in the message; SceneError::key() is
+/// the one reported first.
+void validate(const Scene& scene);
+
+/// Checks that `intruder` (ratios, start height) fits the scene's box: d_I < W (periodic x:
+/// d_I <= W - d0), its bottom above the floor's highest position A and its top below the
+/// ceiling. validate() calls it when scene.intruder.enabled; the node calls it for
+/// ~insert_intruder. Throws SceneError naming the intruder.* key.
+void validate_intruder(const Scene& scene, const IntruderSpec& intruder);
+
+}  // namespace vibrobed

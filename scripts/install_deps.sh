@@ -1,0 +1,35 @@
+#!/bin/bash
+# Installs exactly the Debian 12 packages vibrobed needs (idempotent).
+# Usage (as root): scripts/install_deps.sh [--with-rviz]
+set -eo pipefail
+
+PKGS=(
+  build-essential cmake catkin rosbash ros-core
+  libroscpp-dev ros-message-generation ros-message-runtime
+  libstd-msgs-dev libstd-srvs-dev libgeometry-msgs-dev libvisualization-msgs-dev
+  libros-rosgraph-msgs-dev python3-rosgraph-msgs
+  python3-geometry-msgs python3-visualization-msgs python3-std-srvs
+  libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
+  librosbag-dev python3-rosbag librostest-dev python3-rostest
+  libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev libtbb-dev
+  libgtest-dev libbenchmark-dev librapidcheck-dev
+  python3-matplotlib python3-numpy
+  clang-format
+)
+if [[ "$1" == "--with-rviz" || "${VIBROBED_RVIZ:-0}" == "1" ]]; then
+  PKGS+=(rviz xvfb xauth x11-apps netpbm)
+fi
+
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]} == 0)); then
+  echo "install_deps: all ${#PKGS[@]} packages already installed"
+  exit 0
+fi
+SUDO=""
+[[ $(id -u) -ne 0 ]] && SUDO="sudo"
+echo "install_deps: installing ${missing[*]}"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,55 @@
+#include "vibrobed/core/cell_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace vibrobed {
+
+void CellGrid::reset(std::size_t n, double width_m, double min_cell_m, double y_bottom_m,
+                     double y_top_m, bool periodic_x) {
+  cols_ = std::max(1, static_cast<int>(std::floor(width_m / min_cell_m)));
+  if (periodic_x && cols_ < 3) throw std::invalid_argument("periodic box narrower than 3 cells");
+  width_ = width_m;
+  cell_m_ = width_m / cols_;
+  y_bottom_ = y_bottom_m;
+  rows_ = std::max(1, static_cast<int>(std::ceil((y_top_m - y_bottom_m) / cell_m_)));
+  periodic_ = periodic_x;
+  head_.assign(static_cast<std::size_t>(cols_) * rows_, kNone);
+  next_.assign(n, kNone);
+  prev_.assign(n, kNone);
+  cell_of_.assign(n, kNone);
+}
+
+int CellGrid::col_of(double x) const {
+  return std::clamp(static_cast<int>(std::floor(x / cell_m_)), 0, cols_ - 1);
+}
+
+int CellGrid::row_of(double y) const {
+  const double r = std::floor((y - y_bottom_) / cell_m_);
+  if (!(r >= 0.0)) return 0;  // also NaN-safe
+  return r >= rows_ - 1 ? rows_ - 1 : static_cast<int>(r);
+}
+
+void CellGrid::insert(std::int32_t d, int c) {
+  cell_of_[d] = c;
+  prev_[d] = kNone;
+  next_[d] = head_[c];
+  if (head_[c] != kNone) prev_[head_[c]] = d;
+  head_[c] = d;
+}
+
+void CellGrid::remove(std::int32_t d) {
+  const int c = cell_of_[d];
+  if (c == kNone) return;
+  if (prev_[d] != kNone) {
+    next_[prev_[d]] = next_[d];
+  } else {
+    head_[c] = next_[d];
+  }
+  if (next_[d] != kNone) prev_[next_[d]] = prev_[d];
+  next_[d] = prev_[d] = kNone;
+  cell_of_[d] = kNone;
+}
+
+}  // namespace vibrobed

@@ -1,0 +1,746 @@
+#include "vibrobed/core/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <sstream>
+
+#include "vibrobed/core/event_prediction.hpp"
+#include "vibrobed/core/floor_root_finder.hpp"
+
+namespace vibrobed {
+
+const char* to_string(EventType type) {
+  switch (type) {
+    case EventType::Pair: return "pair";
+    case EventType::Floor: return "floor";
+    case EventType::Ceiling: return "ceiling";
+    case EventType::Wall: return "wall";
+    case EventType::CellCrossing: return "cell_crossing";
+    case EventType::Recheck: return "recheck";
+    case EventType::None: return "none";
+  }
+  return "?";
+}
+
+namespace {
+ContactLaw make_law(const ContactParams& p, const Scene& s) {
+  ContactLaw law;
+  law.mu = p.mu;
+  law.beta0 = p.beta0;
+  law.e0 = p.e0;
+  law.v0_mps = s.v0_mps;
+  law.v_crit_mps = s.v_crit_mps;
+  law.model = s.restitution;
+  return law;
+}
+// Crossing directions stored in Disk::ev_aux.
+constexpr std::int8_t kLeft = 0, kRight = 1, kDown = 2, kUp = 3;
+}  // namespace
+
+Engine::Engine(const Scene& scene) : scene_(scene) {
+  validate(scene_);
+  width_ = scene_.width_m();
+  ceiling_ = scene_.ceiling_m();
+  g_ = scene_.gravity_mps2;
+  floor_.omega_radps = 2.0 * kPi * scene_.frequency_hz;
+  floor_.amplitude_m = scene_.amplitude_m();
+  floor_.phase0_rad = 0.0;
+  floor_.t0_s = 0.0;
+  law_gg_ = make_law(scene_.granule_granule, scene_);
+  law_gw_ = make_law(scene_.granule_wall, scene_);
+  law_ig_ = make_law(scene_.intruder_contacts_set ? scene_.intruder_granule : scene_.granule_granule, scene_);
+  law_iw_ = make_law(scene_.intruder_contacts_set ? scene_.intruder_wall : scene_.granule_wall, scene_);
+  // Rotation is integrated only when some contact can exert a tangential impulse.
+  auto tangential = [](const ContactParams& p) { return p.mu > 0.0 || p.beta0 > -1.0; };
+  rotation_ = tangential(scene_.granule_granule) || tangential(scene_.granule_wall) ||
+              (scene_.intruder_contacts_set &&
+               (tangential(scene_.intruder_granule) || tangential(scene_.intruder_wall)));
+  // Without anything else to do, re-predict at least once per floor period (and per 10 ms).
+  horizon_s_ = scene_.frequency_hz > 0.0 ? std::min(0.01, 0.25 / scene_.frequency_hz) : 0.01;
+
+  build_lattice();
+  calendar_.reset(disks_.size());
+  setup_grid();
+  window_limit_ = static_cast<std::uint64_t>(scene_.max_events_per_disk_per_ms *
+                                             static_cast<double>(disks_.size())) + 1000;
+  energy0_J_ = kinetic_energy_J() + potential_energy_J();
+  for (std::uint32_t i = 0; i < disks_.size(); ++i) predict(i);
+  if (scene_.intruder.enabled) {
+    IntruderRequest r = request_intruder(scene_.intruder.diameter_ratio, scene_.intruder.mass_ratio,
+                                         scene_.intruder.height_d0, scene_.intruder.insert_time_s);
+    if (!r.accepted) throw SceneError("intruder: " + r.message);
+  }
+}
+
+void Engine::build_lattice() {
+  const double d0 = scene_.granule_diameter_m;
+  const double s = scene_.lattice_spacing_d0 * d0;
+  const int cols = std::max(1, static_cast<int>(std::floor(scene_.width_d0 / scene_.lattice_spacing_d0)));
+  const double x_off = 0.5 * (width_ - (cols - 1) * s);
+  const double y0 = floor_.amplitude_m + d0;  // bottom row clear of the floor's highest point
+  std::mt19937_64 rng(scene_.seed);
+  std::uniform_real_distribution<double> u(-scene_.initial_speed_mps, scene_.initial_speed_mps);
+  const double m = scene_.granule_mass_kg;
+  const double a = 0.5 * d0;
+  disks_.resize(static_cast<std::size_t>(scene_.num_granules));
+  for (int k = 0; k < scene_.num_granules; ++k) {
+    Disk& d = disks_[k];
+    d.r = Vec2(x_off + (k % cols) * s, y0 + (k / cols) * s);
+    const double vx = u(rng);
+    const double vy = u(rng);
+    d.v = Vec2(vx, vy);
+    d.radius = a;
+    d.mass = m;
+    d.inertia = scene_.inertia_factor * m * a * a;
+    d.inv_mass = 1.0 / m;
+    d.inv_inertia = 1.0 / d.inertia;
+  }
+}
+
+void Engine::setup_grid() {
+  double max_granule_d = scene_.granule_diameter_m;
+  const double y_bottom = -floor_.amplitude_m - max_granule_d;
+  grid_.reset(disks_.size(), width_, max_granule_d, y_bottom, ceiling_, scene_.periodic_x);
+  big_disks_.clear();
+  for (std::uint32_t i = 0; i < disks_.size(); ++i) place_in_grid(i);
+  update_boundary_rows();
+}
+
+void Engine::update_boundary_rows() {
+  double max_radius = 0.5 * scene_.granule_diameter_m;
+  for (const Disk& d : disks_)
+    if (!d.big) max_radius = std::max(max_radius, d.radius);
+  // A disk in row r has its centre above row_bottom(r); it can touch the floor only if
+  // row_bottom(r) - radius <= A.
+  floor_rows_ = static_cast<int>(
+      std::floor((floor_.amplitude_m + max_radius - grid_.y_bottom_m()) / grid_.cell_m()));
+  ceiling_row_ = static_cast<int>(std::floor((ceiling_ - max_radius - grid_.y_bottom_m()) / grid_.cell_m()));
+}
+
+void Engine::place_in_grid(std::uint32_t i) {
+  Disk& d = disks_[i];
+  d.big = 2.0 * d.radius > grid_.cell_m() * (1.0 + 1e-12);
+  if (d.big) {
+    if (std::find(big_disks_.begin(), big_disks_.end(), i) == big_disks_.end()) big_disks_.push_back(i);
+    grid_.remove(static_cast<std::int32_t>(i));
+    return;
+  }
+  const Vec2 r = position_at(d, now_);
+  grid_.move(static_cast<std::int32_t>(i), grid_.cell(grid_.col_of(r.x()), grid_.row_of(r.y())));
+}
+
+Vec2 Engine::position_at(const Disk& d, double t) const {
+  const double dt = t - d.t_local;
+  return Vec2(d.r.x() + d.v.x() * dt, d.r.y() + (d.v.y() - 0.5 * g_ * dt) * dt);
+}
+
+Vec2 Engine::velocity_at(const Disk& d, double t) const {
+  return Vec2(d.v.x(), d.v.y() - g_ * (t - d.t_local));
+}
+
+void Engine::advance(std::uint32_t i) {
+  Disk& d = disks_[i];
+  const double dt = now_ - d.t_local;
+  if (dt == 0.0) return;
+  d.r = position_at(d, now_);
+  d.v.y() -= g_ * dt;
+  if (rotation_) d.theta += d.omega * dt;
+  d.t_local = now_;
+}
+
+DiskState Engine::disk(std::size_t i) const {
+  const Disk& d = disks_[i];
+  DiskState s;
+  s.position_m = position_at(d, now_);
+  s.velocity_mps = velocity_at(d, now_);
+  s.theta_rad = d.theta + (rotation_ ? d.omega * (now_ - d.t_local) : 0.0);
+  s.omega_radps = d.omega;
+  s.radius_m = d.radius;
+  s.mass_kg = d.mass;
+  s.inertia_kgm2 = d.inertia;
+  s.image_x = d.image_x;
+  s.intruder = d.intruder;
+  return s;
+}
+
+std::vector<DiskState> Engine::snapshot() const {
+  std::vector<DiskState> out;
+  out.reserve(disks_.size());
+  for (std::size_t i = 0; i < disks_.size(); ++i) out.push_back(disk(i));
+  return out;
+}
+
+const ContactLaw& Engine::pair_law(const Disk& a, const Disk& b) const {
+  return (a.intruder || b.intruder) ? law_ig_ : law_gg_;
+}
+const ContactLaw& Engine::wall_law(const Disk& a) const { return a.intruder ? law_iw_ : law_gw_; }
+
+// --- prediction -------------------------------------------------------------------------
+
+void Engine::consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& ri, const Vec2& vi,
+                           double shift_x, Disk& di) {
+  const Disk& dj = disks_[j];
+  Vec2 rj = position_at(dj, now_);
+  rj.x() += shift_x;
+  bool repair = false;
+  const double tau = pair_contact_time(rj - ri, velocity_at(dj, now_) - vi, di.radius + dj.radius, &repair);
+  const double t = now_ + tau;
+  if (t < di.ev_time) {
+    di.ev_time = t;
+    di.ev_type = EventType::Pair;
+    di.ev_partner = static_cast<std::int32_t>(j);
+    di.ev_partner_counter = dj.counter;
+    di.ev_repair = repair;
+  }
+}
+
+void Engine::predict(std::uint32_t i) {
+  Disk& d = disks_[i];
+  d.ev_time = kInf;
+  d.ev_type = EventType::None;
+  d.ev_partner = -1;
+  d.ev_repair = false;
+  if (d.radius <= 0.0) {  // removed slot
+    calendar_.update(i, kInf);
+    return;
+  }
+  const Vec2 r = position_at(d, now_);
+  const Vec2 v = velocity_at(d, now_);
+  const bool periodic = scene_.periodic_x;
+  int row = 0;
+
+  if (!d.big) {
+    const int c = grid_.cell_of(static_cast<std::int32_t>(i));
+    const int col = grid_.col(c);
+    row = grid_.row(c);
+    const int cols = grid_.cols();
+    for (int dc = -1; dc <= 1; ++dc) {
+      int nc = col + dc;
+      double shift = 0.0;
+      if (nc < 0) {
+        if (!periodic) continue;
+        nc += cols;
+        shift = -width_;
+      } else if (nc >= cols) {
+        if (!periodic) continue;
+        nc -= cols;
+        shift = width_;
+      }
+      for (int dr = -1; dr <= 1; ++dr) {
+        const int nr = row + dr;
+        if (nr < 0 || nr >= grid_.rows()) continue;
+        for (std::int32_t j = grid_.head(grid_.cell(nc, nr)); j != CellGrid::kNone; j = grid_.next(j)) {
+          if (static_cast<std::uint32_t>(j) != i) consider_pair(i, static_cast<std::uint32_t>(j), r, v, shift, d);
+        }
+      }
+    }
+    for (std::uint32_t j : big_disks_) {
+      if (periodic) {
+        for (double shift : {-width_, 0.0, width_}) consider_pair(i, j, r, v, shift, d);
+      } else {
+        consider_pair(i, j, r, v, 0.0, d);
+      }
+    }
+    // Cell crossings. Direction decides the boundary, so a disk just moved into a cell never
+    // re-crosses the boundary it came through.
+    auto crossing = [&](double tau, std::int8_t dir) {
+      const double t = now_ + tau;
+      if (t < d.ev_time) {
+        d.ev_time = t;
+        d.ev_type = EventType::CellCrossing;
+        d.ev_aux = dir;
+        d.ev_partner = -1;
+        d.ev_repair = false;
+      }
+    };
+    const double left = grid_.col_left_m(col);
+    if (v.x() > 0.0 && (periodic || col < cols - 1)) crossing(linear_time_to(r.x(), v.x(), left + grid_.cell_m()), kRight);
+    if (v.x() < 0.0 && (periodic || col > 0)) crossing(linear_time_to(r.x(), v.x(), left), kLeft);
+    const double bottom = grid_.row_bottom_m(row);
+    if (row < grid_.rows() - 1) crossing(parabola_rise_time(r.y(), v.y(), g_, bottom + grid_.cell_m()), kUp);
+    if (row > 0) crossing(parabola_fall_time(r.y(), v.y(), g_, bottom), kDown);
+  } else {
+    // A big disk (intruder) meets every disk; O(N) per prediction, but it is one disk.
+    for (std::uint32_t j = 0; j < disks_.size(); ++j) {
+      if (j == i || disks_[j].radius <= 0.0) continue;
+      if (periodic) {
+        for (double shift : {-width_, 0.0, width_}) consider_pair(i, j, r, v, shift, d);
+      } else {
+        consider_pair(i, j, r, v, 0.0, d);
+      }
+    }
+    if (periodic) {  // periodic wrap of the centre
+      if (v.x() > 0.0) {
+        const double t = now_ + linear_time_to(r.x(), v.x(), width_);
+        if (t < d.ev_time) { d.ev_time = t; d.ev_type = EventType::CellCrossing; d.ev_aux = kRight; d.ev_partner = -1; d.ev_repair = false; }
+      } else if (v.x() < 0.0) {
+        const double t = now_ + linear_time_to(r.x(), v.x(), 0.0);
+        if (t < d.ev_time) { d.ev_time = t; d.ev_type = EventType::CellCrossing; d.ev_aux = kLeft; d.ev_partner = -1; d.ev_repair = false; }
+      }
+    }
+  }
+
+  auto boundary = [&](double tau, EventType type, std::int8_t aux) {
+    const double t = now_ + tau;
+    if (t < d.ev_time) {
+      d.ev_time = t;
+      d.ev_type = type;
+      d.ev_aux = aux;
+      d.ev_partner = -1;
+      d.ev_repair = false;
+    }
+  };
+  // Side walls: only disks in the edge columns can reach them.
+  if (!periodic) {
+    const bool edge_left = d.big || grid_.col(grid_.cell_of(static_cast<std::int32_t>(i))) == 0;
+    const bool edge_right = d.big || grid_.col(grid_.cell_of(static_cast<std::int32_t>(i))) == grid_.cols() - 1;
+    if (edge_left && v.x() < 0.0) boundary(linear_time_to(r.x(), v.x(), d.radius), EventType::Wall, kLeft);
+    if (edge_right && v.x() > 0.0) boundary(linear_time_to(r.x(), v.x(), width_ - d.radius), EventType::Wall, kRight);
+  }
+  // Ceiling: only disks in the top rows.
+  if (d.big || row >= ceiling_row_) {
+    boundary(parabola_rise_time(r.y(), v.y(), g_, ceiling_ - d.radius), EventType::Ceiling, 0);
+  }
+  // Floor: only disks in the bottom rows, searched no further than the earliest other event
+  // (and the prediction horizon, after which the disk re-predicts).
+  if (d.big || row <= floor_rows_) {
+    double t_max = std::min(d.ev_time, now_ + horizon_s_);
+    if (pending_vibration_) t_max = std::min(t_max, pending_vibration_->applies_from_s);
+    FloorQuery q{now_, r.y(), v.y(), d.radius, g_, t_max, scene_.floor_tolerance_m};
+    const FloorContact fc = earliest_floor_contact(q, floor_);
+    stats_.floor_root_iterations += static_cast<std::uint64_t>(fc.iterations);
+    if (fc.found) {
+      d.ev_time = fc.time_s;
+      d.ev_type = EventType::Floor;
+      d.ev_partner = -1;
+      d.ev_repair = fc.below_floor;
+    } else if (fc.time_s < d.ev_time) {
+      boundary(fc.time_s - now_, EventType::Recheck, 0);  // searched only up to there
+    }
+  }
+  // Never leave a disk without an event.
+  if (d.ev_time == kInf) boundary(horizon_s_, EventType::Recheck, 0);
+  calendar_.update(i, d.ev_time);
+}
+
+// --- event processing --------------------------------------------------------------------
+
+void Engine::count_event(EventType type) {
+  switch (type) {
+    case EventType::Pair: ++stats_.events.pair; break;
+    case EventType::Floor: ++stats_.events.floor; break;
+    case EventType::Ceiling: ++stats_.events.ceiling; break;
+    case EventType::Wall: ++stats_.events.wall; break;
+    case EventType::CellCrossing: ++stats_.events.cell_crossing; break;
+    default: ++stats_.events.other; break;
+  }
+}
+
+void Engine::watchdog() {
+  if (now_ - window_start_s_ > 1e-3) {
+    window_start_s_ = now_;
+    window_events_ = 0;
+    return;
+  }
+  if (++window_events_ <= window_limit_) return;
+  std::ostringstream msg;
+  msg << "event rate exploded (Zeno cascade) at t = " << now_ << " s: more than " << window_limit_
+      << " events within 1 ms of simulated time (numerics.max_events_per_disk_per_ms = "
+      << scene_.max_events_per_disk_per_ms << " x " << disks_.size() << " disks); events so far: pair "
+      << stats_.events.pair << ", floor " << stats_.events.floor << ", wall " << stats_.events.wall
+      << ", cell " << stats_.events.cell_crossing << "; collapse model "
+      << (scene_.collapse == CollapseModel::TC ? "tc" : "vcrit")
+      << " (try collapse.model: tc or a larger collapse.tc_s)";
+  throw CollapseError(msg.str());
+}
+
+void Engine::collide_pair(std::uint32_t i, std::uint32_t j) {
+  advance(i);
+  advance(j);
+  Disk& a = disks_[i];
+  Disk& b = disks_[j];
+  Vec2 dr = b.r - a.r;
+  const double sigma = a.radius + b.radius;
+  if (scene_.periodic_x) {
+    // Nearest periodic image whose distance matches contact (robust for big disks too).
+    double best = kInf, best_shift = 0.0;
+    for (double shift : {-width_, 0.0, width_}) {
+      const double err = std::abs(Vec2(dr.x() + shift, dr.y()).norm() - sigma);
+      if (err < best) { best = err; best_shift = shift; }
+    }
+    dr.x() += best_shift;
+  }
+  const Vec2 n = dr.normalized();
+  CollisionBody ba{a.v, a.omega, a.radius, a.inv_mass, a.inv_inertia};
+  CollisionBody bb{b.v, b.omega, b.radius, b.inv_mass, b.inv_inertia};
+  const bool tc = scene_.collapse == CollapseModel::TC &&
+                  (now_ - a.last_collision < scene_.tc_s || now_ - b.last_collision < scene_.tc_s);
+  const CollisionOutcome out = resolve_collision(ba, bb, n, pair_law(a, b), tc);
+  if (out.approaching) {
+    a.v = ba.velocity_mps;
+    b.v = bb.velocity_mps;
+    if (rotation_) {
+      a.omega = ba.omega_radps;
+      b.omega = bb.omega_radps;
+    }
+    stats_.energy_dissipated_J -= out.energy_change_J;
+    if (out.clamped) ++stats_.restitution_clamps;
+    if (out.below_v_crit) ++stats_.vcrit_activations;
+    if (out.forced_elastic) ++stats_.tc_activations;
+    if (out.sliding) ++stats_.sliding_collisions;
+    a.last_collision = b.last_collision = now_;
+  }
+  ++a.counter;
+  ++b.counter;
+}
+
+void Engine::collide_boundary(std::uint32_t i, const Vec2& n, double boundary_vy, const ContactLaw& law) {
+  advance(i);
+  Disk& a = disks_[i];
+  CollisionBody ba{a.v, a.omega, a.radius, a.inv_mass, a.inv_inertia};
+  CollisionBody wall{Vec2(0.0, boundary_vy), 0.0, 0.0, 0.0, 0.0};
+  const bool tc = scene_.collapse == CollapseModel::TC && now_ - a.last_collision < scene_.tc_s;
+  const CollisionOutcome out = resolve_collision(ba, wall, n, law, tc);
+  if (out.approaching) {
+    a.v = ba.velocity_mps;
+    if (rotation_) a.omega = ba.omega_radps;
+    if (boundary_vy != 0.0) {
+      stats_.energy_from_floor_J += out.energy_change_J;
+    } else {
+      stats_.energy_dissipated_J -= out.energy_change_J;
+    }
+    if (out.clamped) ++stats_.restitution_clamps;
+    if (out.below_v_crit) ++stats_.vcrit_activations;
+    if (out.forced_elastic) ++stats_.tc_activations;
+    if (out.sliding) ++stats_.sliding_collisions;
+    a.last_collision = now_;
+  }
+  ++a.counter;
+}
+
+// A disk left resting on a floor that accelerates upward faster than gravity would be hit
+// again immediately, ever faster (Zeno). Below a floor-relative speed of v_lift it leaves
+// with v_lift, so its next floor contact is at least t_lift later: t_lift = tc_s (TC model)
+// or the time v_crit buys (v_crit model). The energy this adds is booked as floor work and
+// counted in stats().floor_lifts.
+void Engine::lift_off_floor(std::uint32_t i, double floor_vy) {
+  Disk& d = disks_[i];
+  const double push = -g_ - floor_.ay(now_);  // h'' of the gap
+  if (!(push < 0.0)) return;
+  const double v_lift = scene_.collapse == CollapseModel::TC ? 0.5 * -push * scene_.tc_s : scene_.v_crit_mps;
+  const double rel = d.v.y() - floor_vy;
+  if (rel >= v_lift) return;
+  const double ke_before = 0.5 * d.mass * d.v.squaredNorm();
+  d.v.y() = floor_vy + v_lift;
+  stats_.energy_from_floor_J += 0.5 * d.mass * d.v.squaredNorm() - ke_before;
+  ++stats_.floor_lifts;
+}
+
+void Engine::process_disk_event(std::uint32_t i) {
+  Disk& d = disks_[i];
+  now_ = std::max(now_, d.ev_time);
+  switch (d.ev_type) {
+    case EventType::Pair: {
+      const std::uint32_t j = static_cast<std::uint32_t>(d.ev_partner);
+      if (disks_[j].counter != d.ev_partner_counter) {  // partner moved on: re-predict only
+        ++stats_.events.stale;
+        predict(i);
+        return;
+      }
+      if (d.ev_repair) ++stats_.overlap_repairs;
+      count_event(EventType::Pair);
+      collide_pair(i, j);
+      predict(i);
+      predict(j);
+      break;
+    }
+    case EventType::Floor: {
+      if (d.ev_repair) ++stats_.below_floor_repairs;
+      count_event(EventType::Floor);
+      const double vf = floor_.vy(now_);
+      collide_boundary(i, Vec2(0.0, -1.0), vf, wall_law(d));
+      lift_off_floor(i, vf);
+      predict(i);
+      break;
+    }
+    case EventType::Ceiling:
+      count_event(EventType::Ceiling);
+      collide_boundary(i, Vec2(0.0, 1.0), 0.0, wall_law(d));
+      predict(i);
+      break;
+    case EventType::Wall:
+      count_event(EventType::Wall);
+      collide_boundary(i, Vec2(d.ev_aux == kLeft ? -1.0 : 1.0, 0.0), 0.0, wall_law(d));
+      predict(i);
+      break;
+    case EventType::CellCrossing: {
+      count_event(EventType::CellCrossing);
+      // The trajectory is unchanged (no counter increment): partners' predictions stay valid.
+      const std::int8_t dir = d.ev_aux;
+      if (d.big) {  // periodic wrap of a big disk
+        const double shift = dir == kRight ? -width_ : width_;
+        d.r.x() += shift;
+        d.image_x += dir == kRight ? 1 : -1;
+      } else {
+        const int c = grid_.cell_of(static_cast<std::int32_t>(i));
+        int col = grid_.col(c), row = grid_.row(c);
+        if (dir == kRight) {
+          if (++col == grid_.cols()) { col = 0; d.r.x() -= width_; ++d.image_x; }
+        } else if (dir == kLeft) {
+          if (--col < 0) { col = grid_.cols() - 1; d.r.x() += width_; --d.image_x; }
+        } else if (dir == kUp) {
+          ++row;
+        } else {
+          --row;
+        }
+        grid_.move(static_cast<std::int32_t>(i), grid_.cell(col, row));
+      }
+      predict(i);
+      break;
+    }
+    case EventType::Recheck:
+    case EventType::None:
+      count_event(EventType::Recheck);
+      predict(i);
+      break;
+  }
+  watchdog();
+}
+
+bool Engine::step(double max_time_s) {
+  double t_global = kInf;
+  if (pending_vibration_) t_global = pending_vibration_->applies_from_s;
+  if (pending_intruder_) t_global = std::min(t_global, pending_intruder_->at_s);
+  const double t_disk = calendar_.empty() ? kInf : calendar_.top_time();
+  const double t = std::min(t_global, t_disk);
+  if (!(t <= max_time_s)) return false;
+  if (t_global <= t_disk) {
+    now_ = std::max(now_, t_global);
+    if (pending_vibration_ && pending_vibration_->applies_from_s <= t_global) {
+      apply_vibration();
+    } else {
+      try_insert_intruder();
+    }
+    return true;
+  }
+  process_disk_event(calendar_.top());
+  return true;
+}
+
+void Engine::advance_to(double t_s) {
+  if (!(t_s >= now_)) {
+    if (t_s < now_) return;  // never go back
+    throw std::invalid_argument("advance_to: time is NaN");
+  }
+  while (step(t_s)) {
+  }
+  now_ = t_s;
+}
+
+// --- vibration changes -------------------------------------------------------------------
+
+VibrationChange Engine::request_vibration(double frequency_hz, double gamma, double amplitude_m) {
+  auto bad = [](double x) { return !std::isfinite(x); };
+  if (bad(frequency_hz) || bad(gamma) || bad(amplitude_m))
+    throw std::invalid_argument("set_vibration: frequency, gamma and amplitude must be finite numbers");
+  if (gamma > 0.0 && amplitude_m > 0.0)
+    throw std::invalid_argument("set_vibration: give gamma or amplitude_m, not both");
+  if (frequency_hz < 0.0) throw std::invalid_argument("set_vibration: frequency_hz must be > 0 (or 0 to keep it)");
+  if (gamma < 0.0 || amplitude_m < 0.0)
+    throw std::invalid_argument("set_vibration: gamma and amplitude_m must be >= 0 (0 keeps the amplitude)");
+  const double f = frequency_hz > 0.0 ? frequency_hz : floor_.frequency_hz();
+  const double omega = 2.0 * kPi * f;
+  double a;
+  if (amplitude_m > 0.0) {
+    a = amplitude_m;
+  } else if (gamma > 0.0) {
+    a = gamma * g_ / (omega * omega);
+  } else {
+    // Keep Gamma when only the frequency changes (Gamma is what the paper holds fixed).
+    a = floor_.gamma(g_) * g_ / (omega * omega);
+    if (g_ <= 0.0) a = floor_.amplitude_m;
+  }
+  if (a + 0.5 * scene_.granule_diameter_m >= ceiling_)
+    throw std::invalid_argument("set_vibration: amplitude " + std::to_string(a) +
+                                " m reaches the ceiling (" + std::to_string(ceiling_) + " m)");
+  if (f > 1e5) throw std::invalid_argument("set_vibration: frequency_hz must be <= 1e5");
+  // Next instant with cos(phase) = 0, strictly after now.
+  const double phi = floor_.phase(now_);
+  double k = std::floor((phi - 0.5 * kPi) / kPi) + 1.0;
+  double phi_next = 0.5 * kPi + k * kPi;
+  if (floor_.omega_radps <= 0.0) phi_next = phi;
+  const double t_apply = floor_.omega_radps > 0.0 ? now_ + (phi_next - phi) / floor_.omega_radps : now_;
+  VibrationChange c;
+  c.frequency_hz = f;
+  c.amplitude_m = a;
+  c.gamma = g_ > 0.0 ? a * omega * omega / g_ : 0.0;
+  c.applies_from_s = t_apply;
+  pending_vibration_ = c;
+  // Floor predictions must not reach past the change: re-predict floor-capable disks.
+  for (std::uint32_t i = 0; i < disks_.size(); ++i)
+    if (disks_[i].ev_time > t_apply) predict(i);
+  return c;
+}
+
+void Engine::apply_vibration() {
+  const VibrationChange c = *pending_vibration_;
+  pending_vibration_.reset();
+  const double phi = floor_.phase(now_);
+  // Keep the phase continuous; reduce it to [0, 2 pi) to keep cos/sin accurate.
+  floor_.phase0_rad = std::fmod(phi, 2.0 * kPi);
+  floor_.t0_s = now_;
+  floor_.omega_radps = 2.0 * kPi * c.frequency_hz;
+  floor_.amplitude_m = c.amplitude_m;
+  horizon_s_ = std::min(0.01, 0.25 / c.frequency_hz);
+  update_boundary_rows();
+  for (std::uint32_t i = 0; i < disks_.size(); ++i) predict(i);
+}
+
+// --- intruder ----------------------------------------------------------------------------
+
+IntruderRequest Engine::request_intruder(double diameter_ratio, double mass_ratio, double height_d0,
+                                         double at_s) {
+  IntruderRequest r;
+  const double d0 = scene_.granule_diameter_m;
+  if (!(std::isfinite(diameter_ratio) && diameter_ratio > 0.0)) {
+    r.message = "diameter_ratio must be a finite number > 0";
+    return r;
+  }
+  if (!(std::isfinite(mass_ratio) && mass_ratio > 0.0)) {
+    r.message = "mass_ratio must be a finite number > 0";
+    return r;
+  }
+  if (!std::isfinite(height_d0) || !std::isfinite(at_s)) {
+    r.message = "height and time must be finite numbers";
+    return r;
+  }
+  const double dI = diameter_ratio * d0;
+  const double max_d = scene_.periodic_x ? width_ - d0 : width_;
+  if (!(dI < max_d)) {
+    r.message = "intruder diameter " + std::to_string(diameter_ratio) + " d0 does not fit the box (must be < " +
+                std::to_string(max_d / d0) + " d0)";
+    return r;
+  }
+  const double y = height_d0 * d0;
+  if (y - 0.5 * dI <= floor_.amplitude_m || y + 0.5 * dI >= ceiling_) {
+    r.message = "intruder at height " + std::to_string(height_d0) +
+                " d0 would touch the floor's range or the ceiling";
+    return r;
+  }
+  if (intruder_ || pending_intruder_) {
+    r.message = "an intruder is already present or pending";
+    return r;
+  }
+  if (scene_.num_granules < 1) {
+    r.message = "no granule to replace";
+    return r;
+  }
+  pending_intruder_ = PendingIntruder{diameter_ratio, mass_ratio, height_d0, std::max(at_s, now_)};
+  r.accepted = true;
+  r.message = "intruder d_I/d0 = " + std::to_string(diameter_ratio) + ", m_I/m0 = " + std::to_string(mass_ratio) +
+              " scheduled at t = " + std::to_string(pending_intruder_->at_s) + " s";
+  return r;
+}
+
+void Engine::try_insert_intruder() {
+  const PendingIntruder p = *pending_intruder_;
+  const double d0 = scene_.granule_diameter_m;
+  const double a = 0.5 * p.diameter_ratio * d0;
+  const Vec2 centre(0.5 * width_, p.height_d0 * d0);
+  // The granule to replace: the highest one now (it is in flight, so the bed is least
+  // disturbed). Ties by index.
+  std::uint32_t victim = 0;
+  double best_y = -kInf;
+  for (std::uint32_t i = 0; i < disks_.size(); ++i) {
+    const double y = position_at(disks_[i], now_).y();
+    if (!disks_[i].intruder && disks_[i].radius > 0.0 && y > best_y) {
+      best_y = y;
+      victim = i;
+    }
+  }
+  // The spot must be free of every other disk (periodic images included).
+  bool free = true;
+  for (std::uint32_t i = 0; i < disks_.size() && free; ++i) {
+    if (i == victim || disks_[i].radius <= 0.0) continue;
+    const Vec2 ri = position_at(disks_[i], now_);
+    for (double shift : {-width_, 0.0, width_}) {
+      if (!scene_.periodic_x && shift != 0.0) continue;
+      if ((Vec2(ri.x() + shift, ri.y()) - centre).norm() < a + disks_[i].radius) free = false;
+    }
+  }
+  if (!free) {
+    pending_intruder_->at_s = now_ + 1e-3;  // wait until the spot is free
+    return;
+  }
+  pending_intruder_.reset();
+  advance(victim);
+  Disk& d = disks_[victim];
+  const double e_before = 0.5 * d.mass * d.v.squaredNorm() + 0.5 * d.inertia * d.omega * d.omega + d.mass * g_ * d.r.y();
+  d.r = centre;
+  d.v = Vec2::Zero();
+  d.omega = 0.0;
+  d.theta = 0.0;
+  d.radius = a;
+  d.mass = p.mass_ratio * scene_.granule_mass_kg;
+  d.inertia = scene_.inertia_factor * d.mass * a * a;
+  d.inv_mass = 1.0 / d.mass;
+  d.inv_inertia = 1.0 / d.inertia;
+  d.intruder = true;
+  d.image_x = 0;
+  d.last_collision = -kInf;
+  ++d.counter;
+  stats_.energy_inserted_J += d.mass * g_ * d.r.y() - e_before;
+  intruder_ = victim;
+  intruder_inserted_at_ = now_;
+  place_in_grid(victim);
+  predict(victim);
+}
+
+// --- diagnostics -------------------------------------------------------------------------
+
+double Engine::kinetic_energy_J() const {
+  double e = 0.0;
+  for (const Disk& d : disks_) {
+    const Vec2 v = velocity_at(d, now_);
+    e += 0.5 * d.mass * v.squaredNorm() + 0.5 * d.inertia * d.omega * d.omega;
+  }
+  return e;
+}
+
+double Engine::potential_energy_J() const {
+  double e = 0.0;
+  for (const Disk& d : disks_) e += d.mass * g_ * position_at(d, now_).y();
+  return e;
+}
+
+double Engine::energy_balance_error_J() const {
+  return kinetic_energy_J() + potential_energy_J() -
+         (energy0_J_ + stats_.energy_from_floor_J - stats_.energy_dissipated_J + stats_.energy_inserted_J);
+}
+
+std::uint64_t Engine::state_hash() const {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](double x) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    for (int k = 0; k < 8; ++k) {
+      h ^= (bits >> (8 * k)) & 0xffu;
+      h *= 1099511628211ull;
+    }
+  };
+  for (std::size_t i = 0; i < disks_.size(); ++i) {
+    const DiskState s = disk(i);
+    mix(s.position_m.x());
+    mix(s.position_m.y());
+    mix(s.velocity_mps.x());
+    mix(s.velocity_mps.y());
+    mix(s.omega_radps);
+    mix(s.theta_rad);
+  }
+  mix(now_);
+  return h;
+}
+
+}  // namespace vibrobed

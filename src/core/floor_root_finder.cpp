@@ -1,0 +1,66 @@
+#include "vibrobed/core/floor_root_finder.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vibrobed {
+
+FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floor) {
+  FloorContact out;
+  const double g = q.gravity_mps2;
+  // Safety margin on the curvature bound covers rounding in h's evaluation.
+  const double m_bound = (g + floor.max_accel()) * (1.0 + 1e-9) + 1e-12;
+  const double jerk = floor.max_jerk();
+
+  // Cheap rejection: the disk's height is concave in time, so its minimum over the window is
+  // at an end; the floor never rises above +A.
+  const double window = q.t_max_s - q.t_now_s;
+  if (!(window >= 0.0)) return out;
+  const double y_end = q.y_m + q.vy_mps * window - 0.5 * g * window * window;
+  const double top = floor.amplitude_m + q.radius_m + q.tolerance_m;
+  if (q.y_m > top && y_end > top) {
+    out.time_s = q.t_max_s;
+    return out;
+  }
+
+  double tau = 0.0;  // time since t_now
+  for (int it = 0; it < q.max_iterations; ++it) {
+    out.iterations = it + 1;
+    const double t = q.t_now_s + tau;
+    const double h = q.y_m + q.vy_mps * tau - 0.5 * g * tau * tau - q.radius_m - floor.y(t);
+    const double hd = q.vy_mps - g * tau - floor.vy(t);
+    if (h <= q.tolerance_m) {
+      const double hdd = -g - floor.ay(t);
+      if (hd < 0.0 || (hd == 0.0 && hdd < 0.0) || (h < -q.tolerance_m && hd <= 0.0)) {
+        out.found = true;
+        out.below_floor = h < -q.tolerance_m;
+        out.time_s = t;
+        return out;
+      }
+    }
+    double step;
+    const double hp = std::max(h, 0.0);
+    if (m_bound > 0.0) {
+      step = (hd + std::sqrt(hd * hd + 2.0 * m_bound * hp)) / m_bound;
+    } else {
+      step = hd < 0.0 ? hp / -hd : 1e300;
+    }
+    if (!(step > 0.0) || step < 1e-15 * (1.0 + std::abs(t))) {
+      // Resting and receding at once (h ~ 0, h' ~ 0): the floor is decelerating faster than
+      // gravity (h'' >= 0). A third-order bound keeps h'' >= 0, hence h >= 0, for
+      // s < hdd / jerk; otherwise take the smallest representable step forward.
+      const double hdd = -g - floor.ay(t);
+      step = (jerk > 0.0 && hdd > 0.0) ? 0.5 * hdd / jerk : 0.0;
+      step = std::max(step, 4e-15 * (1.0 + std::abs(t)));
+    }
+    tau += step;
+    if (q.t_now_s + tau > q.t_max_s) {
+      out.time_s = q.t_max_s;
+      return out;
+    }
+  }
+  out.time_s = q.t_now_s + tau;
+  return out;
+}
+
+}  // namespace vibrobed
