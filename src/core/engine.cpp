@@ -179,7 +179,7 @@ const ContactLaw& Engine::wall_law(const Disk& a) const { return a.intruder ? la
 
 // --- prediction -------------------------------------------------------------------------
 
-void Engine::consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& ri, const Vec2& vi,
+void Engine::consider_pair(std::uint32_t /*i*/, std::uint32_t j, const Vec2& ri, const Vec2& vi,
                            double shift_x, Disk& di) {
   const Disk& dj = disks_[j];
   Vec2 rj = position_at(dj, now_);

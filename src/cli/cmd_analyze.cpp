@@ -1,0 +1,8 @@
+#include "commands.hpp"
+
+namespace vibrobed::cli {
+
+// Not implemented yet (see the issue list); registering nothing keeps the CLI honest.
+void register_analyze(CLI::App&) {}
+
+}  // namespace vibrobed::cli

@@ -1,0 +1,25 @@
+// vibrobed: the headless command line (no ROS master needed).
+#include <fmt/core.h>
+
+#include <exception>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"vibrobed: event-driven simulation of a vibrofluidized granular bed"};
+  app.require_subcommand(1);
+  vibrobed::cli::register_run(app);
+  vibrobed::cli::register_experiment(app);
+  vibrobed::cli::register_analyze(app);
+  vibrobed::cli::register_wavelength(app);
+  vibrobed::cli::register_tradeoff(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "vibrobed: error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

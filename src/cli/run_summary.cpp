@@ -1,0 +1,83 @@
+#include "run_summary.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+
+namespace vibrobed::cli {
+
+RunSummary run_scene(const Scene& scene, double duration_s) {
+  RunSummary s;
+  s.scene_name = scene.name;
+  s.seed = scene.seed;
+  const auto t0 = std::chrono::steady_clock::now();
+  Engine engine(scene);
+  try {
+    engine.advance_to(duration_s);
+  } catch (const CollapseError& e) {
+    s.completed = false;
+    s.error = e.what();
+  }
+  s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.sim_time_s = engine.time();
+  s.stats = engine.stats();
+  s.kinetic_energy_J = engine.kinetic_energy_J();
+  s.energy_balance_error_J = engine.energy_balance_error_J();
+  s.num_disks = engine.num_disks();
+  return s;
+}
+
+namespace {
+double per_s(std::uint64_t n, double t) { return t > 0 ? static_cast<double>(n) / t : 0.0; }
+}  // namespace
+
+std::string to_text(const RunSummary& s) {
+  const auto& e = s.stats.events;
+  const double t = s.sim_time_s;
+  std::string out;
+  out += fmt::format("scene {} (seed {}, {} disks){}\n", s.scene_name, s.seed, s.num_disks,
+                     s.completed ? "" : "  STOPPED BY THE WATCHDOG");
+  if (!s.completed) out += fmt::format("  {}\n", s.error);
+  out += fmt::format("simulated time     {:.4f} s\n", t);
+  out += fmt::format("wall time          {:.3f} s\n", s.wall_time_s);
+  out += fmt::format("real-time factor   {:.2f}\n", s.real_time_factor());
+  out += fmt::format("events             {} ({:.3g} per wall second)\n", e.total(),
+                     s.events_per_wall_second());
+  out += fmt::format("events per simulated second by type:\n");
+  out += fmt::format("  pair {:.4g}  floor {:.4g}  ceiling {:.4g}  wall {:.4g}  cell crossing {:.4g}  other {:.4g}\n",
+                     per_s(e.pair, t), per_s(e.floor, t), per_s(e.ceiling, t), per_s(e.wall, t),
+                     per_s(e.cell_crossing, t), per_s(e.other, t));
+  out += fmt::format("stale calendar entries {}\n", e.stale);
+  out += fmt::format("repairs            overlap {}, below floor {}, floor lifts {}\n",
+                     s.stats.overlap_repairs, s.stats.below_floor_repairs, s.stats.floor_lifts);
+  out += fmt::format("collapse rule      v_crit {}, TC {}; restitution clamps {}\n",
+                     s.stats.vcrit_activations, s.stats.tc_activations, s.stats.restitution_clamps);
+  out += fmt::format("final kinetic energy {:.6g} J (energy balance error {:.3g} J)\n", s.kinetic_energy_J,
+                     s.energy_balance_error_J);
+  return out;
+}
+
+std::string to_json(const RunSummary& s) {
+  const auto& e = s.stats.events;
+  const double t = s.sim_time_s;
+  std::string err;
+  for (char c : s.error) {
+    if (c == '"' || c == '\\') err += '\\';
+    err += c;
+  }
+  return fmt::format(
+      "{{\"scene\": \"{}\", \"seed\": {}, \"disks\": {}, \"completed\": {}, \"error\": \"{}\", "
+      "\"sim_time_s\": {}, \"wall_time_s\": {}, \"real_time_factor\": {}, \"events\": {}, "
+      "\"events_per_wall_second\": {}, \"events_per_sim_second\": {{\"pair\": {}, \"floor\": {}, "
+      "\"ceiling\": {}, \"wall\": {}, \"cell_crossing\": {}, \"other\": {}}}, \"stale\": {}, "
+      "\"repairs\": {{\"overlap\": {}, \"below_floor\": {}, \"floor_lifts\": {}}}, "
+      "\"collapse\": {{\"vcrit\": {}, \"tc\": {}, \"restitution_clamps\": {}}}, "
+      "\"kinetic_energy_J\": {}, \"energy_balance_error_J\": {}}}",
+      s.scene_name, s.seed, s.num_disks, s.completed ? "true" : "false", err, t, s.wall_time_s,
+      s.real_time_factor(), e.total(), s.events_per_wall_second(), per_s(e.pair, t), per_s(e.floor, t),
+      per_s(e.ceiling, t), per_s(e.wall, t), per_s(e.cell_crossing, t), per_s(e.other, t), e.stale,
+      s.stats.overlap_repairs, s.stats.below_floor_repairs, s.stats.floor_lifts, s.stats.vcrit_activations,
+      s.stats.tc_activations, s.stats.restitution_clamps, s.kinetic_energy_J, s.energy_balance_error_J);
+}
+
+}  // namespace vibrobed::cli
