@@ -131,15 +131,6 @@ void Engine::place_in_grid(std::uint32_t i) {
   grid_.move(static_cast<std::int32_t>(i), grid_.cell(grid_.col_of(r.x()), grid_.row_of(r.y())));
 }
 
-Vec2 Engine::position_at(const Disk& d, double t) const {
-  const double dt = t - d.t_local;
-  return Vec2(d.r.x() + d.v.x() * dt, d.r.y() + (d.v.y() - 0.5 * g_ * dt) * dt);
-}
-
-Vec2 Engine::velocity_at(const Disk& d, double t) const {
-  return Vec2(d.v.x(), d.v.y() - g_ * (t - d.t_local));
-}
-
 void Engine::advance(std::uint32_t i) {
   Disk& d = disks_[i];
   const double dt = now_ - d.t_local;

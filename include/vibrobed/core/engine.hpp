@@ -147,8 +147,11 @@ class Engine {
   void setup_grid();
   void place_in_grid(std::uint32_t i);
   void advance(std::uint32_t i);
-  Vec2 position_at(const Disk& d, double t) const;
-  Vec2 velocity_at(const Disk& d, double t) const;
+  Vec2 position_at(const Disk& d, double t) const {
+    const double dt = t - d.t_local;
+    return Vec2(d.r.x() + d.v.x() * dt, d.r.y() + (d.v.y() - 0.5 * g_ * dt) * dt);
+  }
+  Vec2 velocity_at(const Disk& d, double t) const { return Vec2(d.v.x(), d.v.y() - g_ * (t - d.t_local)); }
   void predict(std::uint32_t i);
   void consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& ri, const Vec2& vi,
                      double shift_x, Disk& di);

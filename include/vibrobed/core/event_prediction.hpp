@@ -5,6 +5,8 @@
 // The vibrated floor (a sinusoid against a parabola) is in floor_root_finder.hpp.
 #pragma once
 
+#include <cmath>
+
 #include "vibrobed/core/types.hpp"
 
 namespace vibrobed {
@@ -14,7 +16,21 @@ namespace vibrobed {
 /// overlaps slightly (floating-point overlap after a collision is ignored while receding).
 /// A pair that overlaps or touches and is closing collides now (tau = 0): `*repair` is set
 /// to true when it overlaps (|dr| < sigma), so the caller can count it.
-double pair_contact_time(const Vec2& dr, const Vec2& dv, double sigma, bool* repair = nullptr);
+inline double pair_contact_time(const Vec2& dr, const Vec2& dv, double sigma, bool* repair = nullptr) {
+  if (repair) *repair = false;
+  const double b = dr.dot(dv);
+  if (b >= 0.0) return kInf;  // receding or tangential: never closes
+  const double c = dr.squaredNorm() - sigma * sigma;
+  if (c <= 0.0) {  // touching or overlapping, and closing: collide now
+    if (repair && c < 0.0) *repair = true;
+    return 0.0;
+  }
+  const double a = dv.squaredNorm();
+  const double disc = b * b - a * c;
+  if (disc <= 0.0) return kInf;  // misses (or grazes without pushing)
+  // Stable form of (-b - sqrt(disc)) / a: no cancellation for nearly-grazing pairs.
+  return c / (-b + std::sqrt(disc));
+}
 
 /// y(tau) = y0 + vy tau - g tau^2 / 2 (g >= 0). Earliest tau > 0 at which y rises through
 /// `level` (level above y0, moving up). kInf when it never reaches the level.
@@ -28,6 +44,11 @@ double parabola_fall_time(double y0, double vy, double g, double level);
 
 /// Linear motion x(tau) = x0 + vx tau: time to reach `level` moving in the direction of vx
 /// (kInf when vx moves away from it or is zero; 0 when already past it moving towards it).
-double linear_time_to(double x0, double vx, double level);
+inline double linear_time_to(double x0, double vx, double level) {
+  const double dx = level - x0;
+  if (vx > 0.0) return dx <= 0.0 ? 0.0 : dx / vx;
+  if (vx < 0.0) return dx >= 0.0 ? 0.0 : dx / vx;
+  return kInf;
+}
 
 }  // namespace vibrobed
