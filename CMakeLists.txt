@@ -147,6 +147,15 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
     target_link_libraries(${name} vibrobed_ros ${catkin_LIBRARIES} ${GTEST_LIBRARIES} GTest::gtest Threads::Threads)
     add_dependencies(tests ${name})
   endforeach()
+  # End-to-end command-line tests: each test/cli/*_test.sh gets the built `vibrobed` binary
+  # as $1 and a scratch folder as $2; non-zero exit = failure.
+  file(GLOB cli_tests CONFIGURE_DEPENDS test/cli/*_test.sh)
+  foreach(t ${cli_tests})
+    get_filename_component(name ${t} NAME_WE)
+    add_test(NAME cli_${name} COMMAND bash ${t} $<TARGET_FILE:vibrobed> ${CMAKE_CURRENT_BINARY_DIR}/cli_test_${name}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  endforeach()
+
   file(GLOB ros_tests CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ros_tests})
     add_rostest(${t} DEPENDENCIES vibrobed_node vibrobed)

@@ -1,0 +1,77 @@
+// Engine benchmarks (Google Benchmark): events per wall second per core, real-time factor
+// and events per simulated second by type, for the main scene (N = 180), the wavelength
+// scene (N = 600) and wider beds of the same depth (N = 2400, 9600; W grows with N).
+// Run: build/vibrobed_bench --benchmark_counters_tabular=true   (figures in docs/performance.md)
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+
+#include "vibrobed/core/engine.hpp"
+#include "vibrobed/io/scene_loader.hpp"
+
+namespace {
+
+using vibrobed::Engine;
+using vibrobed::Scene;
+
+Scene bed(int n, bool periodic) {
+  Scene s;  // the paper's main experiment
+  s.num_granules = n;
+  s.width_d0 = 30.0 * n / 180.0;  // same depth: 6 granules per d0 of width
+  s.periodic_x = periodic;
+  s.intruder.enabled = false;
+  return s;
+}
+
+// Steady state: the first landing of the lattice (t < 0.3 s) is run before timing.
+void run(benchmark::State& state, Scene scene, double warmup_s, double slice_s) {
+  Engine engine(scene);
+  engine.advance_to(warmup_s);
+  const auto start_stats = engine.stats();
+  const double start_t = engine.time();
+  double wall = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    engine.advance_to(engine.time() + slice_s);
+    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  const auto& s = engine.stats().events;
+  const auto& b = start_stats.events;
+  const double sim = engine.time() - start_t;
+  const double events = static_cast<double>(s.total() - b.total());
+  state.counters["disks"] = static_cast<double>(engine.num_disks());
+  state.counters["ev_per_s"] = events / wall;
+  state.counters["ns_per_ev"] = 1e9 * wall / events;
+  state.counters["RTF"] = sim / wall;
+  state.counters["ev_per_sim_s"] = events / sim;
+  state.counters["pair_per_sim_s"] = static_cast<double>(s.pair - b.pair) / sim;
+  state.counters["floor_per_sim_s"] = static_cast<double>(s.floor - b.floor) / sim;
+  state.counters["wall_per_sim_s"] = static_cast<double>(s.wall - b.wall) / sim;
+  state.counters["cell_per_sim_s"] = static_cast<double>(s.cell_crossing - b.cell_crossing) / sim;
+  state.counters["other_per_sim_s"] = static_cast<double>(s.other + s.ceiling - b.other - b.ceiling) / sim;
+  state.counters["stale_per_sim_s"] = static_cast<double>(s.stale - b.stale) / sim;
+}
+
+void BM_MainScene(benchmark::State& state) { run(state, Scene{}, 0.7, 0.1); }
+void BM_MainSceneNoIntruder(benchmark::State& state) { run(state, bed(180, true), 0.3, 0.1); }
+void BM_WavelengthScene(benchmark::State& state) { run(state, bed(600, false), 0.3, 0.05); }
+void BM_WideBed(benchmark::State& state) { run(state, bed(static_cast<int>(state.range(0)), true), 0.3, 0.01); }
+// The first landing of the initial lattice (t = 0.05-0.25 s), the costliest stretch.
+void BM_FirstLanding(benchmark::State& state) {
+  for (auto _ : state) {
+    Engine engine(Scene{});
+    engine.advance_to(0.25);
+    benchmark::DoNotOptimize(engine.stats().events.total());
+    state.counters["events"] = static_cast<double>(engine.stats().events.total());
+  }
+}
+
+}  // namespace
+
+BENCHMARK(BM_MainScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_MainSceneNoIntruder)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_WavelengthScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_WideBed)->Arg(2400)->Arg(9600)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_FirstLanding)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+BENCHMARK_MAIN();
