@@ -66,8 +66,36 @@ void BM_FirstLanding(benchmark::State& state) {
   }
 }
 
+// What each piece of physics costs: the main scene without its intruder, with one switched off.
+void BM_Physics(benchmark::State& state) {
+  Scene s = bed(180, true);
+  switch (state.range(0)) {
+    case 0: state.SetLabel("all (friction+rotation, Eq. 5, periodic)"); break;
+    case 1:  // frictionless: no tangential impulse, rotation not integrated
+      state.SetLabel("frictionless (mu = 0, beta0 = -1)");
+      s.granule_granule.mu = s.granule_wall.mu = 0.0;
+      s.granule_granule.beta0 = s.granule_wall.beta0 = -1.0;
+      break;
+    case 2:
+      state.SetLabel("constant restitution (no pow)");
+      s.restitution = vibrobed::RestitutionModel::Constant;
+      break;
+    case 3:
+      state.SetLabel("side walls instead of periodic x");
+      s.periodic_x = false;
+      break;
+    case 4:
+      state.SetLabel("with the intruder (d_I = 15 d0)");
+      s.intruder.enabled = true;
+      s.intruder.insert_time_s = 0.25;
+      break;
+  }
+  run(state, s, 0.7, 0.1);
+}
+
 }  // namespace
 
+BENCHMARK(BM_Physics)->DenseRange(0, 4)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_MainScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_MainSceneNoIntruder)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_WavelengthScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();

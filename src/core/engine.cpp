@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -300,6 +301,13 @@ void Engine::predict(std::uint32_t i) {
     double t_max = std::min(d.ev_time, now_ + horizon_s_);
     if (pending_vibration_) t_max = std::min(t_max, pending_vibration_->applies_from_s);
     FloorQuery q{now_, r.y(), v.y(), d.radius, g_, t_max, scene_.floor_tolerance_m};
+    if (floor_cache_t_ != now_) {  // one sin/cos per event, shared by the disks it re-predicts
+      floor_cache_t_ = now_;
+      floor_cache_y_ = floor_.y(now_);
+      floor_cache_vy_ = floor_.vy(now_);
+    }
+    q.floor_y_now_m = floor_cache_y_;
+    q.floor_vy_now_mps = floor_cache_vy_;
     const FloorContact fc = earliest_floor_contact(q, floor_);
     stats_.floor_root_iterations += static_cast<std::uint64_t>(fc.iterations);
     if (fc.found) {
@@ -584,6 +592,7 @@ void Engine::apply_vibration() {
   floor_.t0_s = now_;
   floor_.omega_radps = 2.0 * kPi * c.frequency_hz;
   floor_.amplitude_m = c.amplitude_m;
+  floor_cache_t_ = std::numeric_limits<double>::quiet_NaN();
   horizon_s_ = std::min(0.01, 0.25 / c.frequency_hz);
   update_boundary_rows();
   for (std::uint32_t i = 0; i < disks_.size(); ++i) predict(i);

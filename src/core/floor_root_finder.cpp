@@ -27,8 +27,11 @@ FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floo
   for (int it = 0; it < q.max_iterations; ++it) {
     out.iterations = it + 1;
     const double t = q.t_now_s + tau;
-    const double h = q.y_m + q.vy_mps * tau - 0.5 * g * tau * tau - q.radius_m - floor.y(t);
-    const double hd = q.vy_mps - g * tau - floor.vy(t);
+    const bool first = it == 0 && !std::isnan(q.floor_y_now_m);
+    const double yf = first ? q.floor_y_now_m : floor.y(t);
+    const double vf = first ? q.floor_vy_now_mps : floor.vy(t);
+    const double h = q.y_m + q.vy_mps * tau - 0.5 * g * tau * tau - q.radius_m - yf;
+    const double hd = q.vy_mps - g * tau - vf;
     if (h <= q.tolerance_m) {
       const double hdd = -g - floor.ay(t);
       if (hd < 0.0 || (hd == 0.0 && hdd < 0.0) || (h < -q.tolerance_m && hd <= 0.0)) {

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -180,6 +181,8 @@ class Engine {
   int ceiling_row_ = 0;   // first row whose disks can touch the ceiling
   double horizon_s_ = 0.0;  // longest prediction window (Recheck events beyond)
   bool rotation_ = true;
+  double floor_cache_t_ = std::numeric_limits<double>::quiet_NaN();  // floor state at this time
+  double floor_cache_y_ = 0.0, floor_cache_vy_ = 0.0;
   ContactLaw law_gg_, law_gw_, law_ig_, law_iw_;
 
   std::optional<VibrationChange> pending_vibration_;

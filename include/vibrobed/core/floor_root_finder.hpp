@@ -9,6 +9,8 @@
 // (h' < 0), or when resting (h' ~ 0) on a floor pushing up (h'' < 0).
 #pragma once
 
+#include <limits>
+
 #include "vibrobed/core/floor_motion.hpp"
 
 namespace vibrobed {
@@ -29,6 +31,10 @@ struct FloorQuery {
   double t_max_s;   ///< end of the search window [s]; no contact is reported after it
   double tolerance_m = 1e-12;  ///< gap at which contact is declared [m]
   int max_iterations = 100000;
+  /// Floor height and velocity at t_now when the caller has them (the engine computes them
+  /// once per event for every disk it re-predicts); NaN: computed here.
+  double floor_y_now_m = std::numeric_limits<double>::quiet_NaN();
+  double floor_vy_now_mps = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Earliest contact in [t_now, t_max]. Never later than the true first contact; never a
