@@ -44,7 +44,8 @@ vibration:
   # Gamma: dimensionless peak floor acceleration, A (2 pi f)^2 / g [-]. Default: 3.6 (paper).
   # Allowed: >= 0 (0: the floor does not move).
   gamma: 3.6
-  # g: gravitational acceleration, along -y [m/s^2]. Default: 9.8 (paper). Allowed: > 0.
+  # g: gravitational acceleration, along -y [m/s^2]. Default: 9.8 (paper). Allowed: >= 0
+  # (0: no gravity, the floor then stands still whatever gamma; used by the hard-disk gas test).
   gravity_mps2: 9.8
 
 granule:
@@ -120,6 +121,12 @@ collapse:
   # t_c: TC model contact duration [s]. Default: 1e-5. Allowed: > 0 with model tc, >= 0
   # (unused) with model vcrit.
   tc_s: 1e-5
+  # Minimum normal rebound speed [m/s]: a collision whose rebound would be slower separates
+  # at this speed (e_eff = max(e, v_rebound / v_impact); energy is added only below it). A bed
+  # pressed into a crystal on the floor (Gamma around 2, or 5) makes Zeno cascades that TC
+  # alone does not stop; 1e-2 carries them at about the main scene's cost (docs/engine.md).
+  # Default: 0 (off: closest to the paper). Allowed: >= 0.
+  v_rebound_mps: 0
 
 intruder:
   # Insert an intruder. Default: false; the main experiment: true.

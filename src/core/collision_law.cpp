@@ -54,6 +54,11 @@ CollisionOutcome resolve_collision(CollisionBody& a, CollisionBody& b, const Vec
     out.forced_elastic = true;
     e = 1.0;
   }
+  // Minimum rebound: a slow impact separates at v_rebound (e > 1 only below v_rebound).
+  if (law.v_rebound_mps > 0.0 && e * gn < law.v_rebound_mps) {
+    out.min_rebound = true;
+    e = law.v_rebound_mps / gn;
+  }
   out.e = e;
 
   const double inv_mn = a.inv_mass + b.inv_mass;
@@ -62,8 +67,8 @@ CollisionOutcome resolve_collision(CollisionBody& a, CollisionBody& b, const Vec
   // Tangential impulse only where friction or a tangential restitution acts: a frictionless
   // scene (mu = 0, beta0 = -1) never spins a disk.
   if (gt != 0.0 && (law.mu > 0.0 || law.beta0 > -1.0)) {
-    const double inv_mt = inv_mn + a.radius_m * a.radius_m * a.inv_inertia +
-                          b.radius_m * b.radius_m * b.inv_inertia;
+    const double inv_mt =
+        inv_mn + a.radius_m * a.radius_m * a.inv_inertia + b.radius_m * b.radius_m * b.inv_inertia;
     // Coulomb bound |P_t| <= mu |P_n| expressed as a tangential restitution.
     const double beta_coulomb = -1.0 + law.mu * (1.0 + e) * (inv_mt / inv_mn) * gn / std::abs(gt);
     out.beta = std::min(law.beta0, beta_coulomb);

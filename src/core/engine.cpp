@@ -14,13 +14,20 @@ namespace vibrobed {
 
 const char* to_string(EventType type) {
   switch (type) {
-    case EventType::Pair: return "pair";
-    case EventType::Floor: return "floor";
-    case EventType::Ceiling: return "ceiling";
-    case EventType::Wall: return "wall";
-    case EventType::CellCrossing: return "cell_crossing";
-    case EventType::Recheck: return "recheck";
-    case EventType::None: return "none";
+    case EventType::Pair:
+      return "pair";
+    case EventType::Floor:
+      return "floor";
+    case EventType::Ceiling:
+      return "ceiling";
+    case EventType::Wall:
+      return "wall";
+    case EventType::CellCrossing:
+      return "cell_crossing";
+    case EventType::Recheck:
+      return "recheck";
+    case EventType::None:
+      return "none";
   }
   return "?";
 }
@@ -33,6 +40,7 @@ ContactLaw make_law(const ContactParams& p, const Scene& s) {
   law.e0 = p.e0;
   law.v0_mps = s.v0_mps;
   law.v_crit_mps = s.v_crit_mps;
+  law.v_rebound_mps = s.v_rebound_mps;
   law.model = s.restitution;
   return law;
 }
@@ -51,8 +59,10 @@ Engine::Engine(const Scene& scene) : scene_(scene) {
   floor_.t0_s = 0.0;
   law_gg_ = make_law(scene_.granule_granule, scene_);
   law_gw_ = make_law(scene_.granule_wall, scene_);
-  law_ig_ = make_law(scene_.intruder_contacts_set ? scene_.intruder_granule : scene_.granule_granule, scene_);
-  law_iw_ = make_law(scene_.intruder_contacts_set ? scene_.intruder_wall : scene_.granule_wall, scene_);
+  law_ig_ = make_law(
+      scene_.intruder_contacts_set ? scene_.intruder_granule : scene_.granule_granule, scene_);
+  law_iw_ =
+      make_law(scene_.intruder_contacts_set ? scene_.intruder_wall : scene_.granule_wall, scene_);
   // Rotation is integrated only when some contact can exert a tangential impulse.
   auto tangential = [](const ContactParams& p) { return p.mu > 0.0 || p.beta0 > -1.0; };
   rotation_ = tangential(scene_.granule_granule) || tangential(scene_.granule_wall) ||
@@ -65,7 +75,8 @@ Engine::Engine(const Scene& scene) : scene_(scene) {
   calendar_.reset(disks_.size());
   setup_grid();
   window_limit_ = static_cast<std::uint64_t>(scene_.max_events_per_disk_per_ms *
-                                             static_cast<double>(disks_.size())) + 1000;
+                                             static_cast<double>(disks_.size())) +
+                  1000;
   energy0_J_ = kinetic_energy_J() + potential_energy_J();
   for (std::uint32_t i = 0; i < disks_.size(); ++i) predict(i);
   if (scene_.intruder.enabled) {
@@ -78,7 +89,8 @@ Engine::Engine(const Scene& scene) : scene_(scene) {
 void Engine::build_lattice() {
   const double d0 = scene_.granule_diameter_m;
   const double s = scene_.lattice_spacing_d0 * d0;
-  const int cols = std::max(1, static_cast<int>(std::floor(scene_.width_d0 / scene_.lattice_spacing_d0)));
+  const int cols =
+      std::max(1, static_cast<int>(std::floor(scene_.width_d0 / scene_.lattice_spacing_d0)));
   const double x_off = 0.5 * (width_ - (cols - 1) * s);
   const double y0 = floor_.amplitude_m + d0;  // bottom row clear of the floor's highest point
   std::mt19937_64 rng(scene_.seed);
@@ -117,14 +129,16 @@ void Engine::update_boundary_rows() {
   // row_bottom(r) - radius <= A.
   floor_rows_ = static_cast<int>(
       std::floor((floor_.amplitude_m + max_radius - grid_.y_bottom_m()) / grid_.cell_m()));
-  ceiling_row_ = static_cast<int>(std::floor((ceiling_ - max_radius - grid_.y_bottom_m()) / grid_.cell_m()));
+  ceiling_row_ =
+      static_cast<int>(std::floor((ceiling_ - max_radius - grid_.y_bottom_m()) / grid_.cell_m()));
 }
 
 void Engine::place_in_grid(std::uint32_t i) {
   Disk& d = disks_[i];
   d.big = 2.0 * d.radius > grid_.cell_m() * (1.0 + 1e-12);
   if (d.big) {
-    if (std::find(big_disks_.begin(), big_disks_.end(), i) == big_disks_.end()) big_disks_.push_back(i);
+    if (std::find(big_disks_.begin(), big_disks_.end(), i) == big_disks_.end())
+      big_disks_.push_back(i);
     grid_.remove(static_cast<std::int32_t>(i));
     return;
   }
@@ -167,7 +181,9 @@ std::vector<DiskState> Engine::snapshot() const {
 const ContactLaw& Engine::pair_law(const Disk& a, const Disk& b) const {
   return (a.intruder || b.intruder) ? law_ig_ : law_gg_;
 }
-const ContactLaw& Engine::wall_law(const Disk& a) const { return a.intruder ? law_iw_ : law_gw_; }
+const ContactLaw& Engine::wall_law(const Disk& a) const {
+  return a.intruder ? law_iw_ : law_gw_;
+}
 
 // --- prediction -------------------------------------------------------------------------
 
@@ -177,7 +193,8 @@ void Engine::consider_pair(std::uint32_t /*i*/, std::uint32_t j, const Vec2& ri,
   Vec2 rj = position_at(dj, now_);
   rj.x() += shift_x;
   bool repair = false;
-  const double tau = pair_contact_time(rj - ri, velocity_at(dj, now_) - vi, di.radius + dj.radius, &repair);
+  const double tau =
+      pair_contact_time(rj - ri, velocity_at(dj, now_) - vi, di.radius + dj.radius, &repair);
   const double t = now_ + tau;
   if (t < di.ev_time) {
     di.ev_time = t;
@@ -223,8 +240,10 @@ void Engine::predict(std::uint32_t i) {
       for (int dr = -1; dr <= 1; ++dr) {
         const int nr = row + dr;
         if (nr < 0 || nr >= grid_.rows()) continue;
-        for (std::int32_t j = grid_.head(grid_.cell(nc, nr)); j != CellGrid::kNone; j = grid_.next(j)) {
-          if (static_cast<std::uint32_t>(j) != i) consider_pair(i, static_cast<std::uint32_t>(j), r, v, shift, d);
+        for (std::int32_t j = grid_.head(grid_.cell(nc, nr)); j != CellGrid::kNone;
+             j = grid_.next(j)) {
+          if (static_cast<std::uint32_t>(j) != i)
+            consider_pair(i, static_cast<std::uint32_t>(j), r, v, shift, d);
         }
       }
     }
@@ -248,10 +267,12 @@ void Engine::predict(std::uint32_t i) {
       }
     };
     const double left = grid_.col_left_m(col);
-    if (v.x() > 0.0 && (periodic || col < cols - 1)) crossing(linear_time_to(r.x(), v.x(), left + grid_.cell_m()), kRight);
+    if (v.x() > 0.0 && (periodic || col < cols - 1))
+      crossing(linear_time_to(r.x(), v.x(), left + grid_.cell_m()), kRight);
     if (v.x() < 0.0 && (periodic || col > 0)) crossing(linear_time_to(r.x(), v.x(), left), kLeft);
     const double bottom = grid_.row_bottom_m(row);
-    if (row < grid_.rows() - 1) crossing(parabola_rise_time(r.y(), v.y(), g_, bottom + grid_.cell_m()), kUp);
+    if (row < grid_.rows() - 1)
+      crossing(parabola_rise_time(r.y(), v.y(), g_, bottom + grid_.cell_m()), kUp);
     if (row > 0) crossing(parabola_fall_time(r.y(), v.y(), g_, bottom), kDown);
   } else {
     // A big disk (intruder) meets every disk; O(N) per prediction, but it is one disk.
@@ -266,10 +287,22 @@ void Engine::predict(std::uint32_t i) {
     if (periodic) {  // periodic wrap of the centre
       if (v.x() > 0.0) {
         const double t = now_ + linear_time_to(r.x(), v.x(), width_);
-        if (t < d.ev_time) { d.ev_time = t; d.ev_type = EventType::CellCrossing; d.ev_aux = kRight; d.ev_partner = -1; d.ev_repair = false; }
+        if (t < d.ev_time) {
+          d.ev_time = t;
+          d.ev_type = EventType::CellCrossing;
+          d.ev_aux = kRight;
+          d.ev_partner = -1;
+          d.ev_repair = false;
+        }
       } else if (v.x() < 0.0) {
         const double t = now_ + linear_time_to(r.x(), v.x(), 0.0);
-        if (t < d.ev_time) { d.ev_time = t; d.ev_type = EventType::CellCrossing; d.ev_aux = kLeft; d.ev_partner = -1; d.ev_repair = false; }
+        if (t < d.ev_time) {
+          d.ev_time = t;
+          d.ev_type = EventType::CellCrossing;
+          d.ev_aux = kLeft;
+          d.ev_partner = -1;
+          d.ev_repair = false;
+        }
       }
     }
   }
@@ -287,9 +320,12 @@ void Engine::predict(std::uint32_t i) {
   // Side walls: only disks in the edge columns can reach them.
   if (!periodic) {
     const bool edge_left = d.big || grid_.col(grid_.cell_of(static_cast<std::int32_t>(i))) == 0;
-    const bool edge_right = d.big || grid_.col(grid_.cell_of(static_cast<std::int32_t>(i))) == grid_.cols() - 1;
-    if (edge_left && v.x() < 0.0) boundary(linear_time_to(r.x(), v.x(), d.radius), EventType::Wall, kLeft);
-    if (edge_right && v.x() > 0.0) boundary(linear_time_to(r.x(), v.x(), width_ - d.radius), EventType::Wall, kRight);
+    const bool edge_right =
+        d.big || grid_.col(grid_.cell_of(static_cast<std::int32_t>(i))) == grid_.cols() - 1;
+    if (edge_left && v.x() < 0.0)
+      boundary(linear_time_to(r.x(), v.x(), d.radius), EventType::Wall, kLeft);
+    if (edge_right && v.x() > 0.0)
+      boundary(linear_time_to(r.x(), v.x(), width_ - d.radius), EventType::Wall, kRight);
   }
   // Ceiling: only disks in the top rows.
   if (d.big || row >= ceiling_row_) {
@@ -328,12 +364,24 @@ void Engine::predict(std::uint32_t i) {
 
 void Engine::count_event(EventType type) {
   switch (type) {
-    case EventType::Pair: ++stats_.events.pair; break;
-    case EventType::Floor: ++stats_.events.floor; break;
-    case EventType::Ceiling: ++stats_.events.ceiling; break;
-    case EventType::Wall: ++stats_.events.wall; break;
-    case EventType::CellCrossing: ++stats_.events.cell_crossing; break;
-    default: ++stats_.events.other; break;
+    case EventType::Pair:
+      ++stats_.events.pair;
+      break;
+    case EventType::Floor:
+      ++stats_.events.floor;
+      break;
+    case EventType::Ceiling:
+      ++stats_.events.ceiling;
+      break;
+    case EventType::Wall:
+      ++stats_.events.wall;
+      break;
+    case EventType::CellCrossing:
+      ++stats_.events.cell_crossing;
+      break;
+    default:
+      ++stats_.events.other;
+      break;
   }
 }
 
@@ -347,10 +395,10 @@ void Engine::watchdog() {
   std::ostringstream msg;
   msg << "event rate exploded (Zeno cascade) at t = " << now_ << " s: more than " << window_limit_
       << " events within 1 ms of simulated time (numerics.max_events_per_disk_per_ms = "
-      << scene_.max_events_per_disk_per_ms << " x " << disks_.size() << " disks); events so far: pair "
-      << stats_.events.pair << ", floor " << stats_.events.floor << ", wall " << stats_.events.wall
-      << ", cell " << stats_.events.cell_crossing << "; collapse model "
-      << (scene_.collapse == CollapseModel::TC ? "tc" : "vcrit")
+      << scene_.max_events_per_disk_per_ms << " x " << disks_.size()
+      << " disks); events so far: pair " << stats_.events.pair << ", floor " << stats_.events.floor
+      << ", wall " << stats_.events.wall << ", cell " << stats_.events.cell_crossing
+      << "; collapse model " << (scene_.collapse == CollapseModel::TC ? "tc" : "vcrit")
       << " (try collapse.model: tc or a larger collapse.tc_s)";
   throw CollapseError(msg.str());
 }
@@ -367,7 +415,10 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j) {
     double best = kInf, best_shift = 0.0;
     for (double shift : {-width_, 0.0, width_}) {
       const double err = std::abs(Vec2(dr.x() + shift, dr.y()).norm() - sigma);
-      if (err < best) { best = err; best_shift = shift; }
+      if (err < best) {
+        best = err;
+        best_shift = shift;
+      }
     }
     dr.x() += best_shift;
   }
@@ -388,6 +439,7 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j) {
     if (out.clamped) ++stats_.restitution_clamps;
     if (out.below_v_crit) ++stats_.vcrit_activations;
     if (out.forced_elastic) ++stats_.tc_activations;
+    if (out.min_rebound) ++stats_.min_rebounds;
     if (out.sliding) ++stats_.sliding_collisions;
     a.last_collision = b.last_collision = now_;
   }
@@ -395,7 +447,8 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j) {
   ++b.counter;
 }
 
-void Engine::collide_boundary(std::uint32_t i, const Vec2& n, double boundary_vy, const ContactLaw& law) {
+void Engine::collide_boundary(std::uint32_t i, const Vec2& n, double boundary_vy,
+                              const ContactLaw& law) {
   advance(i);
   Disk& a = disks_[i];
   CollisionBody ba{a.v, a.omega, a.radius, a.inv_mass, a.inv_inertia};
@@ -413,6 +466,7 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, double boundary_vy
     if (out.clamped) ++stats_.restitution_clamps;
     if (out.below_v_crit) ++stats_.vcrit_activations;
     if (out.forced_elastic) ++stats_.tc_activations;
+    if (out.min_rebound) ++stats_.min_rebounds;
     if (out.sliding) ++stats_.sliding_collisions;
     a.last_collision = now_;
   }
@@ -428,7 +482,8 @@ void Engine::lift_off_floor(std::uint32_t i, double floor_vy) {
   Disk& d = disks_[i];
   const double push = -g_ - floor_.ay(now_);  // h'' of the gap
   if (!(push < 0.0)) return;
-  const double v_lift = scene_.collapse == CollapseModel::TC ? 0.5 * -push * scene_.tc_s : scene_.v_crit_mps;
+  const double v_lift =
+      scene_.collapse == CollapseModel::TC ? 0.5 * -push * scene_.tc_s : scene_.v_crit_mps;
   const double rel = d.v.y() - floor_vy;
   if (rel >= v_lift) return;
   const double ke_before = 0.5 * d.mass * d.v.squaredNorm();
@@ -486,9 +541,17 @@ void Engine::process_disk_event(std::uint32_t i) {
         const int c = grid_.cell_of(static_cast<std::int32_t>(i));
         int col = grid_.col(c), row = grid_.row(c);
         if (dir == kRight) {
-          if (++col == grid_.cols()) { col = 0; d.r.x() -= width_; ++d.image_x; }
+          if (++col == grid_.cols()) {
+            col = 0;
+            d.r.x() -= width_;
+            ++d.image_x;
+          }
         } else if (dir == kLeft) {
-          if (--col < 0) { col = grid_.cols() - 1; d.r.x() += width_; --d.image_x; }
+          if (--col < 0) {
+            col = grid_.cols() - 1;
+            d.r.x() += width_;
+            --d.image_x;
+          }
         } else if (dir == kUp) {
           ++row;
         } else {
@@ -543,12 +606,15 @@ void Engine::advance_to(double t_s) {
 VibrationChange Engine::request_vibration(double frequency_hz, double gamma, double amplitude_m) {
   auto bad = [](double x) { return !std::isfinite(x); };
   if (bad(frequency_hz) || bad(gamma) || bad(amplitude_m))
-    throw std::invalid_argument("set_vibration: frequency, gamma and amplitude must be finite numbers");
+    throw std::invalid_argument(
+        "set_vibration: frequency, gamma and amplitude must be finite numbers");
   if (gamma > 0.0 && amplitude_m > 0.0)
     throw std::invalid_argument("set_vibration: give gamma or amplitude_m, not both");
-  if (frequency_hz < 0.0) throw std::invalid_argument("set_vibration: frequency_hz must be > 0 (or 0 to keep it)");
+  if (frequency_hz < 0.0)
+    throw std::invalid_argument("set_vibration: frequency_hz must be > 0 (or 0 to keep it)");
   if (gamma < 0.0 || amplitude_m < 0.0)
-    throw std::invalid_argument("set_vibration: gamma and amplitude_m must be >= 0 (0 keeps the amplitude)");
+    throw std::invalid_argument(
+        "set_vibration: gamma and amplitude_m must be >= 0 (0 keeps the amplitude)");
   const double f = frequency_hz > 0.0 ? frequency_hz : floor_.frequency_hz();
   const double omega = 2.0 * kPi * f;
   double a;
@@ -570,7 +636,8 @@ VibrationChange Engine::request_vibration(double frequency_hz, double gamma, dou
   double k = std::floor((phi - 0.5 * kPi) / kPi) + 1.0;
   double phi_next = 0.5 * kPi + k * kPi;
   if (floor_.omega_radps <= 0.0) phi_next = phi;
-  const double t_apply = floor_.omega_radps > 0.0 ? now_ + (phi_next - phi) / floor_.omega_radps : now_;
+  const double t_apply =
+      floor_.omega_radps > 0.0 ? now_ + (phi_next - phi) / floor_.omega_radps : now_;
   VibrationChange c;
   c.frequency_hz = f;
   c.amplitude_m = a;
@@ -617,10 +684,14 @@ IntruderRequest Engine::request_intruder(double diameter_ratio, double mass_rati
     return r;
   }
   const double dI = diameter_ratio * d0;
-  const double max_d = scene_.periodic_x ? width_ - d0 : width_;
-  if (!(dI < max_d)) {
-    r.message = "intruder diameter " + std::to_string(diameter_ratio) + " d0 does not fit the box (must be < " +
-                std::to_string(max_d / d0) + " d0)";
+  try {  // the same fit rules as a scene file's intruder (one validator)
+    IntruderSpec spec = scene_.intruder;
+    spec.diameter_ratio = diameter_ratio;
+    spec.mass_ratio = mass_ratio;
+    spec.height_d0 = height_d0;
+    validate_intruder(scene_, spec);
+  } catch (const SceneError& e) {
+    r.message = e.what();
     return r;
   }
   const double y = height_d0 * d0;
@@ -639,7 +710,8 @@ IntruderRequest Engine::request_intruder(double diameter_ratio, double mass_rati
   }
   pending_intruder_ = PendingIntruder{diameter_ratio, mass_ratio, height_d0, std::max(at_s, now_)};
   r.accepted = true;
-  r.message = "intruder d_I/d0 = " + std::to_string(diameter_ratio) + ", m_I/m0 = " + std::to_string(mass_ratio) +
+  r.message = "intruder d_I/d0 = " + std::to_string(diameter_ratio) +
+              ", m_I/m0 = " + std::to_string(mass_ratio) +
               " scheduled at t = " + std::to_string(pending_intruder_->at_s) + " s";
   return r;
 }
@@ -677,7 +749,8 @@ void Engine::try_insert_intruder() {
   pending_intruder_.reset();
   advance(victim);
   Disk& d = disks_[victim];
-  const double e_before = 0.5 * d.mass * d.v.squaredNorm() + 0.5 * d.inertia * d.omega * d.omega + d.mass * g_ * d.r.y();
+  const double e_before = 0.5 * d.mass * d.v.squaredNorm() + 0.5 * d.inertia * d.omega * d.omega +
+                          d.mass * g_ * d.r.y();
   d.r = centre;
   d.v = Vec2::Zero();
   d.omega = 0.0;
@@ -717,7 +790,8 @@ double Engine::potential_energy_J() const {
 
 double Engine::energy_balance_error_J() const {
   return kinetic_energy_J() + potential_energy_J() -
-         (energy0_J_ + stats_.energy_from_floor_J - stats_.energy_dissipated_J + stats_.energy_inserted_J);
+         (energy0_J_ + stats_.energy_from_floor_J - stats_.energy_dissipated_J +
+          stats_.energy_inserted_J);
 }
 
 std::uint64_t Engine::state_hash() const {

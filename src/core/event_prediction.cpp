@@ -9,7 +9,7 @@ double parabola_rise_time(double y0, double vy, double g, double level) {
   if (dy <= 0.0) return vy > 0.0 ? 0.0 : kInf;
   if (vy <= 0.0) return kInf;
   const double disc = vy * vy - 2.0 * g * dy;
-  if (disc < 0.0) return kInf;  // apex below the level
+  if (disc < 0.0) return kInf;               // apex below the level
   return 2.0 * dy / (vy + std::sqrt(disc));  // smaller root, cancellation-free
 }
 
@@ -19,8 +19,9 @@ double parabola_fall_time(double y0, double vy, double g, double level) {
     if (vy >= 0.0) return kInf;
     return dy >= 0.0 ? 0.0 : dy / vy;
   }
+  if (dy >= 0.0 && vy <= 0.0) return 0.0;  // at or below the level, moving down: crossing now
   const double disc = vy * vy - 2.0 * g * dy;
-  if (disc < 0.0) return kInf;  // below the level and never reaches it
+  if (disc < 0.0) return kInf;  // below the level, rising, and never reaches it
   const double s = std::sqrt(disc);
   // Larger root (vy + s) / g, written without cancellation when vy < 0.
   const double tau = vy >= 0.0 ? (vy + s) / g : -2.0 * dy / (s - vy);

@@ -44,7 +44,9 @@ FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floo
     double step;
     const double hp = std::max(h, 0.0);
     if (m_bound > 0.0) {
-      step = (hd + std::sqrt(hd * hd + 2.0 * m_bound * hp)) / m_bound;
+      // Smallest positive root of hp + hd s - M s^2 / 2, in the form that does not cancel.
+      const double root = std::sqrt(hd * hd + 2.0 * m_bound * hp);
+      step = hd >= 0.0 ? (hd + root) / m_bound : 2.0 * hp / (root - hd);
     } else {
       step = hd < 0.0 ? hp / -hd : 1e300;
     }

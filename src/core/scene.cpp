@@ -238,7 +238,7 @@ void validate(const Scene& s) {
 
   check("vibration.frequency_hz", s.frequency_hz, above(0));
   check("vibration.gamma", s.gamma, at_least(0));
-  check("vibration.gravity_mps2", s.gravity_mps2, above(0));
+  check("vibration.gravity_mps2", s.gravity_mps2, at_least(0));
 
   if (s.num_granules < 1 || s.num_granules > kMaxGranules) {
     fail("granule.count", num(static_cast<long long>(s.num_granules)),
@@ -272,6 +272,7 @@ void validate(const Scene& s) {
     fail("collapse.model", num(static_cast<long long>(s.collapse)), "must be vcrit or tc");
   }
   check("collapse.v_crit_mps", s.v_crit_mps, at_least(0));
+  check("collapse.v_rebound_mps", s.v_rebound_mps, at_least(0));
   if (s.collapse == CollapseModel::TC) {
     check("collapse.tc_s", s.tc_s, above(0), "with collapse.model = tc");
   } else {

@@ -52,6 +52,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
   EXPECT_EQ(a.collapse, b.collapse);
   EXPECT_EQ(a.v_crit_mps, b.v_crit_mps);
   EXPECT_EQ(a.tc_s, b.tc_s);
+  EXPECT_EQ(a.v_rebound_mps, b.v_rebound_mps);
   EXPECT_EQ(a.intruder.enabled, b.intruder.enabled);
   EXPECT_EQ(a.intruder.insert_time_s, b.intruder.insert_time_s);
   EXPECT_EQ(a.intruder.diameter_ratio, b.intruder.diameter_ratio);
@@ -622,7 +623,7 @@ TEST(SceneOverride, ApplyOverridesValidatesAtTheEnd) {
 
 TEST(SceneKeys, SchemaKeys) {
   const std::vector<std::string> keys = scene_keys();
-  EXPECT_EQ(keys.size(), 41u);
+  EXPECT_EQ(keys.size(), 42u);
   EXPECT_EQ(keys.front(), "name");
   EXPECT_EQ(keys.back(), "output.bed_state_rate_hz");
 }

@@ -11,19 +11,20 @@ namespace vibrobed {
 
 /// Parameters of one contact kind, as the collision law needs them.
 struct ContactLaw {
-  double mu = 0.2;       ///< Coulomb friction coefficient [-]
-  double beta0 = 0.0;    ///< tangential restitution cap [-]
-  double e0 = 0.4;       ///< Eq. 5 slope [-]
-  double v0_mps = 1.0;   ///< Eq. 5 reference speed [m/s]
+  double mu = 0.2;           ///< Coulomb friction coefficient [-]
+  double beta0 = 0.0;        ///< tangential restitution cap [-]
+  double e0 = 0.4;           ///< Eq. 5 slope [-]
+  double v0_mps = 1.0;       ///< Eq. 5 reference speed [m/s]
   double v_crit_mps = 1e-6;  ///< e = 1 below this normal impact speed [m/s]
   RestitutionModel model = RestitutionModel::VelocityDependent;
+  double v_rebound_mps = 0.0;  ///< minimum normal rebound speed [m/s] (0: off)
 };
 
 /// Result of evaluating the normal restitution law.
 struct Restitution {
   double e = 1.0;
-  bool clamped = false;        ///< Eq. 5 gave a value outside [0, 1] and was clamped
-  bool below_v_crit = false;   ///< e set to 1 by the collapse cutoff
+  bool clamped = false;       ///< Eq. 5 gave a value outside [0, 1] and was clamped
+  bool below_v_crit = false;  ///< e set to 1 by the collapse cutoff
 };
 
 /// e(v) = 1 - e0 (v/v0)^0.2 (or 1 - e0 for the constant model); 1 below v_crit; clamped to
@@ -41,17 +42,18 @@ struct CollisionBody {
 };
 
 struct CollisionOutcome {
-  bool approaching = false;  ///< false: nothing was done (the contact was not closing)
-  double normal_speed_mps = 0.0;   ///< |g_n| before
+  bool approaching = false;           ///< false: nothing was done (the contact was not closing)
+  double normal_speed_mps = 0.0;      ///< |g_n| before
   double tangential_speed_mps = 0.0;  ///< |g_t| before
   double e = 1.0;
-  double beta = 0.0;         ///< tangential restitution actually applied
-  bool sliding = false;      ///< Coulomb branch (|J_t| = mu |J_n|) was taken
+  double beta = 0.0;     ///< tangential restitution actually applied
+  bool sliding = false;  ///< Coulomb branch (|J_t| = mu |J_n|) was taken
   bool clamped = false;
   bool below_v_crit = false;
-  bool forced_elastic = false;  ///< e set to 1 by the caller (TC model)
-  double impulse_n = 0.0;    ///< normal impulse on body a along n [N s] (<= 0)
-  double impulse_t = 0.0;    ///< tangential impulse on body a along t [N s]
+  bool forced_elastic = false;   ///< e set to 1 by the caller (TC model)
+  bool min_rebound = false;      ///< e raised to v_rebound / g_n by the minimum rebound
+  double impulse_n = 0.0;        ///< normal impulse on body a along n [N s] (<= 0)
+  double impulse_t = 0.0;        ///< tangential impulse on body a along t [N s]
   double energy_change_J = 0.0;  ///< kinetic energy after minus before, finite-mass bodies
 };
 

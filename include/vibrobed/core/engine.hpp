@@ -48,12 +48,13 @@ struct RunStats {
   std::uint64_t restitution_clamps = 0;   ///< Eq. 5 outside [0, 1], clamped
   std::uint64_t vcrit_activations = 0;    ///< collisions made elastic by the v_crit rule
   std::uint64_t tc_activations = 0;       ///< collisions made elastic by the TC model
+  std::uint64_t min_rebounds = 0;         ///< collisions raised to the minimum rebound speed
   std::uint64_t floor_root_iterations = 0;
-  std::uint64_t sliding_collisions = 0;   ///< Coulomb branch taken
-  std::uint64_t floor_lifts = 0;          ///< resting disks lifted off a pushing floor
-  double energy_from_floor_J = 0.0;       ///< kinetic energy change in floor collisions
-  double energy_dissipated_J = 0.0;       ///< kinetic energy lost in pair/static-wall collisions
-  double energy_inserted_J = 0.0;         ///< energy change from removing a granule / inserting
+  std::uint64_t sliding_collisions = 0;  ///< Coulomb branch taken
+  std::uint64_t floor_lifts = 0;         ///< resting disks lifted off a pushing floor
+  double energy_from_floor_J = 0.0;      ///< kinetic energy change in floor collisions
+  double energy_dissipated_J = 0.0;      ///< kinetic energy lost in pair/static-wall collisions
+  double energy_inserted_J = 0.0;        ///< energy change from removing a granule / inserting
 };
 
 /// A pending or applied vibration change.
@@ -133,7 +134,7 @@ class Engine {
     double last_collision = -kInf;
     std::int64_t image_x = 0;
     std::uint32_t counter = 0;
-    bool big = false;       // wider than a cell: not in the grid
+    bool big = false;  // wider than a cell: not in the grid
     bool intruder = false;
     // next event
     double ev_time = kInf;
@@ -152,7 +153,9 @@ class Engine {
     const double dt = t - d.t_local;
     return Vec2(d.r.x() + d.v.x() * dt, d.r.y() + (d.v.y() - 0.5 * g_ * dt) * dt);
   }
-  Vec2 velocity_at(const Disk& d, double t) const { return Vec2(d.v.x(), d.v.y() - g_ * (t - d.t_local)); }
+  Vec2 velocity_at(const Disk& d, double t) const {
+    return Vec2(d.v.x(), d.v.y() - g_ * (t - d.t_local));
+  }
   void predict(std::uint32_t i);
   void consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& ri, const Vec2& vi,
                      double shift_x, Disk& di);
@@ -177,8 +180,8 @@ class Engine {
   std::vector<std::uint32_t> big_disks_;
   CellGrid grid_;
   EventCalendar calendar_;
-  int floor_rows_ = 0;    // rows whose disks can touch the floor
-  int ceiling_row_ = 0;   // first row whose disks can touch the ceiling
+  int floor_rows_ = 0;      // rows whose disks can touch the floor
+  int ceiling_row_ = 0;     // first row whose disks can touch the ceiling
   double horizon_s_ = 0.0;  // longest prediction window (Recheck events beyond)
   bool rotation_ = true;
   double floor_cache_t_ = std::numeric_limits<double>::quiet_NaN();  // floor state at this time

@@ -27,9 +27,9 @@ class EventCalendar {
   void sift_up(std::size_t pos);
   void sift_down(std::size_t pos);
 
-  std::vector<double> time_;           // per disk
-  std::vector<std::uint32_t> heap_;    // disk ids in heap order
-  std::vector<std::uint32_t> pos_;     // heap position of each disk
+  std::vector<double> time_;         // per disk
+  std::vector<std::uint32_t> heap_;  // disk ids in heap order
+  std::vector<std::uint32_t> pos_;   // heap position of each disk
 };
 
 }  // namespace vibrobed

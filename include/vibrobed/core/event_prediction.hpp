@@ -16,7 +16,8 @@ namespace vibrobed {
 /// overlaps slightly (floating-point overlap after a collision is ignored while receding).
 /// A pair that overlaps or touches and is closing collides now (tau = 0): `*repair` is set
 /// to true when it overlaps (|dr| < sigma), so the caller can count it.
-inline double pair_contact_time(const Vec2& dr, const Vec2& dv, double sigma, bool* repair = nullptr) {
+inline double pair_contact_time(const Vec2& dr, const Vec2& dv, double sigma,
+                                bool* repair = nullptr) {
   if (repair) *repair = false;
   const double b = dr.dot(dv);
   if (b >= 0.0) return kInf;  // receding or tangential: never closes
@@ -37,13 +38,14 @@ inline double pair_contact_time(const Vec2& dr, const Vec2& dv, double sigma, bo
 double parabola_rise_time(double y0, double vy, double g, double level);
 
 /// The time at which y(tau) falls through `level` (the later root of y(tau) = level), or
-/// kInf when it never does (g = 0 and vy >= 0). When y0 < level and the disk is still
-/// rising towards the level, this is the fall after reaching it; when y0 < level and it never
-/// reaches the level, kInf — it is already below.
+/// kInf when it never does (g = 0 and vy > 0). At or below the level and moving down (a disk
+/// that round-off left just below its cell's bottom): 0, cross now. Below the level and
+/// rising: the fall after reaching it, or kInf when it never reaches the level.
 double parabola_fall_time(double y0, double vy, double g, double level);
 
-/// Linear motion x(tau) = x0 + vx tau: time to reach `level` moving in the direction of vx
-/// (kInf when vx moves away from it or is zero; 0 when already past it moving towards it).
+/// Linear motion x(tau) = x0 + vx tau: time until x reaches `level`, for a level ahead in
+/// the direction of vx; 0 when x is already at or past the level in that direction (round-off
+/// after a crossing: cross now); kInf when vx = 0.
 inline double linear_time_to(double x0, double vx, double level) {
   const double dx = level - x0;
   if (vx > 0.0) return dx <= 0.0 ? 0.0 : dx / vx;

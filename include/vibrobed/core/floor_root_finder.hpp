@@ -16,19 +16,19 @@
 namespace vibrobed {
 
 struct FloorContact {
-  double time_s = 0.0;   ///< absolute contact time [s] (only when found)
+  double time_s = 0.0;  ///< absolute contact time [s] (only when found)
   bool found = false;
   bool below_floor = false;  ///< the disk was already below the floor by more than the tolerance
   int iterations = 0;
 };
 
 struct FloorQuery {
-  double t_now_s;   ///< start of the search [s]
-  double y_m;       ///< disk centre height at t_now [m]
-  double vy_mps;    ///< disk vertical velocity at t_now [m/s]
+  double t_now_s;  ///< start of the search [s]
+  double y_m;      ///< disk centre height at t_now [m]
+  double vy_mps;   ///< disk vertical velocity at t_now [m/s]
   double radius_m;
-  double gravity_mps2;  ///< g >= 0
-  double t_max_s;   ///< end of the search window [s]; no contact is reported after it
+  double gravity_mps2;         ///< g >= 0
+  double t_max_s;              ///< end of the search window [s]; no contact is reported after it
   double tolerance_m = 1e-12;  ///< gap at which contact is declared [m]
   int max_iterations = 100000;
   /// Floor height and velocity at t_now when the caller has them (the engine computes them

@@ -57,20 +57,20 @@ struct Scene {
   std::string name = "main_experiment";
 
   // Container
-  double width_d0 = 30;      ///< W / d0 [-]
-  bool periodic_x = true;    ///< true: periodic in x; false: fixed side walls
-  double ceiling_d0 = 200;   ///< ceiling height above the mean floor, in d0 [-]
+  double width_d0 = 30;     ///< W / d0 [-]
+  bool periodic_x = true;   ///< true: periodic in x; false: fixed side walls
+  double ceiling_d0 = 200;  ///< ceiling height above the mean floor, in d0 [-]
 
   // Vibration, Eq. 6: y_f(t) = -Gamma g (2 pi f)^-2 cos(2 pi f t)
-  double frequency_hz = 10.0;   ///< f [Hz], > 0
-  double gamma = 3.6;           ///< Gamma [-], >= 0
-  double gravity_mps2 = 9.8;    ///< g [m/s^2], > 0
+  double frequency_hz = 10.0;  ///< f [Hz], > 0
+  double gamma = 3.6;          ///< Gamma [-], >= 0
+  double gravity_mps2 = 9.8;   ///< g [m/s^2], > 0
 
   // Granules
-  int num_granules = 180;                ///< N
-  double granule_diameter_m = 1.5e-3;    ///< d0 [m]
-  double granule_mass_kg = 1.0e-5;       ///< m0 [kg]; only mass ratios matter for the dynamics
-  double inertia_factor = 0.5;           ///< q in I = q m a^2 (0.5: uniform disk)
+  int num_granules = 180;              ///< N
+  double granule_diameter_m = 1.5e-3;  ///< d0 [m]
+  double granule_mass_kg = 1.0e-5;     ///< m0 [kg]; only mass ratios matter for the dynamics
+  double inertia_factor = 0.5;         ///< q in I = q m a^2 (0.5: uniform disk)
 
   // Initial state: square lattice, spacing lattice_spacing_d0 * d0, velocity components
   // uniform in [-initial_speed_mps, initial_speed_mps], no spin.
@@ -80,8 +80,8 @@ struct Scene {
 
   // Collisions (Table I)
   ContactParams granule_granule{0.2, 0.0, 0.4};
-  ContactParams granule_wall{0.2, 0.0, 0.2};   ///< granule with floor, ceiling, side walls
-  bool intruder_contacts_set = false;          ///< false: intruder uses the granule values
+  ContactParams granule_wall{0.2, 0.0, 0.2};  ///< granule with floor, ceiling, side walls
+  bool intruder_contacts_set = false;         ///< false: intruder uses the granule values
   ContactParams intruder_granule{0.2, 0.0, 0.4};
   ContactParams intruder_wall{0.2, 0.0, 0.2};
   double v0_mps = 1.0;  ///< v0 of Eq. 5 [m/s]
@@ -91,6 +91,10 @@ struct Scene {
   CollapseModel collapse = CollapseModel::TC;
   double v_crit_mps = 1e-6;  ///< e = 1 below this normal impact speed [m/s], >= 0
   double tc_s = 1e-5;        ///< TC model contact duration [s], > 0 with CollapseModel::TC
+  /// Minimum normal rebound speed [m/s], >= 0 (0: off): a collision whose rebound would be
+  /// slower separates at this speed (e_eff = max(e, v_rebound / v)). Bounds the collision
+  /// rate of a bed pressed into a crystal on the floor, where TC alone cascades.
+  double v_rebound_mps = 0.0;
 
   // Intruder
   IntruderSpec intruder;
@@ -109,7 +113,7 @@ struct Scene {
   double bed_state_rate_hz = 30.0;  ///< ~bed_state sampling [Hz of sim time]
 
   // Derived quantities
-  double amplitude_m() const;      ///< A = Gamma g / (2 pi f)^2
+  double amplitude_m() const;  ///< A = Gamma g / (2 pi f)^2
   double width_m() const { return width_d0 * granule_diameter_m; }
   double ceiling_m() const { return ceiling_d0 * granule_diameter_m; }
 };

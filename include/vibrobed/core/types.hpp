@@ -20,8 +20,8 @@ struct DiskState {
   double omega_radps = 0.0;     ///< angular velocity (counter-clockwise positive)
   double radius_m = 0.0;
   double mass_kg = 0.0;
-  double inertia_kgm2 = 0.0;    ///< moment of inertia about the centre
-  std::int64_t image_x = 0;     ///< periodic images crossed: unwrapped x = x + image_x * W
+  double inertia_kgm2 = 0.0;  ///< moment of inertia about the centre
+  std::int64_t image_x = 0;   ///< periodic images crossed: unwrapped x = x + image_x * W
   bool intruder = false;
 };
 

@@ -1,0 +1,133 @@
+// The event calendar against a sorted brute force: after every update the top is the
+// lexicographically smallest (time, disk), so ties are broken by index.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "test_util.hpp"
+#include "vibrobed/core/event_calendar.hpp"
+
+namespace vibrobed {
+namespace {
+
+using test::Rng;
+
+/// The (time, disk) that must be on top.
+std::pair<double, std::uint32_t> brute_top(const std::vector<double>& times) {
+  std::pair<double, std::uint32_t> best{times[0], 0};
+  for (std::uint32_t i = 1; i < times.size(); ++i)
+    best = std::min(best, std::make_pair(times[i], i));
+  return best;
+}
+
+/// A time from a small set (many ties), a continuous range, or kInf.
+double random_time(Rng& rng, double now) {
+  const double u = rng.uniform(0.0, 1.0);
+  if (u < 0.3) return now + 1e-3 * rng.integer(0, 5);
+  if (u < 0.4) return kInf;
+  return now + rng.uniform(0.0, 1e-2);
+}
+
+TEST(EventCalendar, ResetHoldsEveryDiskAtInfinityInIndexOrder) {
+  EventCalendar cal;
+  cal.reset(5);
+  EXPECT_EQ(cal.size(), 5u);
+  EXPECT_FALSE(cal.empty());
+  EXPECT_EQ(cal.top(), 0u);
+  EXPECT_EQ(cal.top_time(), kInf);
+  for (std::uint32_t i = 0; i < 5; ++i) EXPECT_EQ(cal.time_of(i), kInf);
+  cal.update(3, 1.0);
+  EXPECT_EQ(cal.top(), 3u);
+  cal.update(3, kInf);  // back to all-infinite: the smallest index wins
+  EXPECT_EQ(cal.top(), 0u);
+  // A second reset forgets everything.
+  cal.update(2, 0.5);
+  cal.reset(3);
+  EXPECT_EQ(cal.size(), 3u);
+  EXPECT_EQ(cal.top(), 0u);
+  EXPECT_EQ(cal.time_of(2), kInf);
+}
+
+TEST(EventCalendar, TopMatchesBruteForceAfterRandomUpdates) {
+  Rng rng(99);
+  for (const std::size_t n : {1u, 2u, 3u, 17u, 1000u}) {
+    EventCalendar cal;
+    cal.reset(n);
+    std::vector<double> times(n, kInf);
+    int failures = 0;
+    for (int k = 0; k < 50000 && failures < 5; ++k) {
+      const auto disk = static_cast<std::uint32_t>(rng.integer(0, static_cast<int>(n) - 1));
+      const double t = random_time(rng, 0.0);
+      cal.update(disk, t);
+      times[disk] = t;
+      const auto want = brute_top(times);
+      if (cal.top() != want.second || cal.top_time() != want.first || cal.time_of(disk) != t) {
+        ++failures;
+        ADD_FAILURE() << "n = " << n << ", update " << k << ": top " << cal.top() << " at "
+                      << cal.top_time() << ", want " << want.second << " at " << want.first;
+      }
+    }
+  }
+}
+
+TEST(EventCalendar, ProcessingOrderIsTheSortedOrder) {
+  // The engine's pattern: take the top, move it later; the sequence of tops must be the
+  // sorted (time, disk) sequence of the pending events.
+  Rng rng(100);
+  const std::size_t n = 300;
+  EventCalendar cal;
+  cal.reset(n);
+  std::vector<double> times(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    times[i] = random_time(rng, 0.0);
+    cal.update(i, times[i]);
+  }
+  // Drain every finite entry (moving it to infinity): a full sort, ties by index.
+  std::vector<std::pair<double, std::uint32_t>> want;
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (times[i] < kInf) want.emplace_back(times[i], i);
+  std::sort(want.begin(), want.end());
+  ASSERT_GT(want.size(), n / 2);
+  std::vector<std::pair<double, std::uint32_t>> got;
+  while (cal.top_time() < kInf && got.size() <= n) {
+    const std::uint32_t top = cal.top();
+    got.emplace_back(cal.top_time(), top);
+    cal.update(top, kInf);
+  }
+  EXPECT_EQ(got, want);
+  EXPECT_EQ(cal.top(), 0u);  // all infinite: the smallest index
+  // Now a long simulated run: each processed event reschedules its disk (and sometimes a
+  // partner) later; the tops follow the brute force and their times never decrease.
+  for (std::uint32_t i = 0; i < n; ++i) {
+    times[i] = rng.uniform(0.0, 1e-2);
+    cal.update(i, times[i]);
+  }
+  double last_time = -kInf;
+  int failures = 0;
+  for (int k = 0; k < 200000 && failures < 5; ++k) {
+    const std::uint32_t top = cal.top();
+    const double now = cal.top_time();
+    const auto want_top = brute_top(times);
+    if (top != want_top.second || now != want_top.first || now < last_time) {
+      ++failures;
+      ADD_FAILURE() << "event " << k << ": top " << top << " at " << now << ", want "
+                    << want_top.second << " at " << want_top.first;
+    }
+    last_time = now;
+    times[top] = random_time(rng, now);
+    if (times[top] == now) times[top] = now + 1e-3;  // a processed event moves on
+    cal.update(top, times[top]);
+    if (rng.chance(0.5)) {  // a partner re-predicted, earlier or later, never before now
+      const auto j = static_cast<std::uint32_t>(rng.integer(0, static_cast<int>(n) - 1));
+      times[j] = random_time(rng, now);
+      cal.update(j, times[j]);
+    }
+  }
+  EXPECT_EQ(failures, 0);
+}
+
+}  // namespace
+}  // namespace vibrobed

@@ -1,0 +1,97 @@
+// Shared helpers for the core tests: seeded random numbers (never std::random_device) and
+// geometric checks of engine snapshots.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "vibrobed/core/engine.hpp"
+#include "vibrobed/core/types.hpp"
+
+namespace vibrobed::test {
+
+/// A seeded generator with the few distributions the tests need.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : gen_(seed) {}
+
+  /// Uniform in [lo, hi).
+  double uniform(double lo, double hi) {
+    return lo + (hi - lo) * std::uniform_real_distribution<double>(0.0, 1.0)(gen_);
+  }
+  /// Log-uniform in [lo, hi), lo > 0.
+  double log_uniform(double lo, double hi) { return std::exp(uniform(std::log(lo), std::log(hi))); }
+  /// Uniform integer in [lo, hi].
+  int integer(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(gen_); }
+  /// True with probability p.
+  bool chance(double p) { return uniform(0.0, 1.0) < p; }
+  /// Random unit vector.
+  Vec2 unit() {
+    const double phi = uniform(0.0, 2.0 * kPi);
+    return Vec2(std::cos(phi), std::sin(phi));
+  }
+  std::mt19937_64& engine() { return gen_; }
+
+ private:
+  std::mt19937_64 gen_;
+};
+
+/// 2D cross product z-component.
+inline double cross(const Vec2& a, const Vec2& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+/// Geometric validity of one engine state.
+struct Geometry {
+  double max_overlap_m = 0.0;            ///< max (sigma - distance) over all pairs, >= 0
+  double max_floor_penetration_m = 0.0;  ///< max (floor + a - y), >= 0
+  double max_ceiling_penetration_m = 0.0;
+  double max_wall_penetration_m = 0.0;  ///< side walls (aperiodic boxes only)
+  bool finite = true;
+};
+
+/// Checks every pair (minimum periodic image in x) and every disk against the boundaries.
+inline Geometry check_geometry(const Engine& engine) {
+  Geometry g;
+  const std::vector<DiskState> s = engine.snapshot();
+  const double w = engine.width_m();
+  const bool periodic = engine.scene().periodic_x;
+  const double yf = engine.floor_y(engine.time());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const DiskState& a = s[i];
+    if (!(std::isfinite(a.position_m.x()) && std::isfinite(a.position_m.y()) &&
+          std::isfinite(a.velocity_mps.x()) && std::isfinite(a.velocity_mps.y()) &&
+          std::isfinite(a.omega_radps) && std::isfinite(a.theta_rad))) {
+      g.finite = false;
+    }
+    g.max_floor_penetration_m =
+        std::max(g.max_floor_penetration_m, yf + a.radius_m - a.position_m.y());
+    g.max_ceiling_penetration_m =
+        std::max(g.max_ceiling_penetration_m, a.position_m.y() + a.radius_m - engine.ceiling_m());
+    if (!periodic) {
+      g.max_wall_penetration_m = std::max({g.max_wall_penetration_m, a.radius_m - a.position_m.x(),
+                                           a.position_m.x() + a.radius_m - w});
+    }
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      const DiskState& b = s[j];
+      double dx0 = b.position_m.x() - a.position_m.x();
+      if (periodic) dx0 -= w * std::round(dx0 / w);
+      const double dy = b.position_m.y() - a.position_m.y();
+      const double sigma = a.radius_m + b.radius_m;
+      if (std::abs(dy) >= sigma) continue;
+      // Nearest image and, for wide disks, the next ones.
+      for (const double shift : {0.0, -w, w}) {
+        if (!periodic && shift != 0.0) continue;
+        const double dx = dx0 + shift;
+        if (std::abs(dx) >= sigma) continue;  // cheap rejection before the square root
+        g.max_overlap_m = std::max(g.max_overlap_m, sigma - std::hypot(dx, dy));
+      }
+    }
+  }
+  return g;
+}
+
+}  // namespace vibrobed::test
