@@ -1,14 +1,94 @@
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
 #include "run_summary.hpp"
+#include "vibrobed/analysis/csv.hpp"
+#include "vibrobed/io/presets.hpp"
 #include "vibrobed/io/scene_loader.hpp"
 
 namespace vibrobed::cli {
+
+namespace {
+
+namespace an = vibrobed::analysis;
+
+/// Frame instants of a trajectory: every 1/rate_hz (floor and intruder rows) and every
+/// snapshot_every_s (with the granules too), from 0 to duration_s inclusive. Instants of both
+/// grids closer than 1e-9 s are merged. Returns (t, with granules).
+std::vector<std::pair<double, bool>> frame_times(double duration_s, double rate_hz,
+                                                 double snapshot_every_s) {
+  std::vector<std::pair<double, bool>> t;
+  const double dt = 1.0 / rate_hz;
+  const long n = static_cast<long>(std::floor(duration_s / dt + 1e-9));
+  for (long k = 0; k <= n; ++k) t.emplace_back(static_cast<double>(k) * dt, false);
+  if (snapshot_every_s > 0) {
+    const long m = static_cast<long>(std::floor(duration_s / snapshot_every_s + 1e-9));
+    for (long k = 0; k <= m; ++k) t.emplace_back(static_cast<double>(k) * snapshot_every_s, true);
+  }
+  std::stable_sort(t.begin(), t.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::pair<double, bool>> merged;
+  for (const auto& p : t) {
+    if (!merged.empty() && p.first - merged.back().first < 1e-9) {
+      merged.back().second = merged.back().second || p.second;
+    } else {
+      merged.push_back(p);
+    }
+  }
+  return merged;
+}
+
+an::DiskSnapshot to_snapshot(const DiskState& d) {
+  return {d.position_m.x(), d.position_m.y(), d.radius_m};
+}
+
+/// Runs the scene like run_scene() and records the frames of Fig. 1 on the way.
+/// `inserted_at_s`: the actual insertion time (it may wait for a free spot), NaN if none.
+RunSummary run_with_trajectory(const Scene& scene, double duration_s, double snapshot_every_s,
+                               std::vector<an::TrajectoryFrame>& frames, double& inserted_at_s) {
+  RunSummary s;
+  s.scene_name = scene.name;
+  s.seed = scene.seed;
+  const auto t0 = std::chrono::steady_clock::now();
+  Engine engine(scene);
+  try {
+    for (const auto& [t, with_granules] :
+         frame_times(duration_s, scene.intruder_rate_hz, snapshot_every_s)) {
+      engine.advance_to(t);
+      an::TrajectoryFrame f;
+      f.t_s = engine.time();
+      f.floor_y_m = engine.floor_y(engine.time());
+      const std::optional<std::size_t> intruder = engine.intruder_index();
+      if (intruder) f.intruder = to_snapshot(engine.disk(*intruder));
+      if (with_granules) {
+        for (std::size_t i = 0; i < engine.num_disks(); ++i)
+          if (!intruder || i != *intruder) f.granules.push_back(to_snapshot(engine.disk(i)));
+      }
+      frames.push_back(std::move(f));
+    }
+  } catch (const CollapseError& e) {
+    s.completed = false;
+    s.error = e.what();
+  }
+  s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.sim_time_s = engine.time();
+  s.stats = engine.stats();
+  s.kinetic_energy_J = engine.kinetic_energy_J();
+  s.energy_balance_error_J = engine.energy_balance_error_J();
+  s.num_disks = engine.num_disks();
+  inserted_at_s = engine.intruder_index() ? engine.intruder_inserted_at_s() : std::nan("");
+  return s;
+}
+
+}  // namespace
 
 void register_run(CLI::App& app) {
   struct Options {
@@ -17,21 +97,50 @@ void register_run(CLI::App& app) {
     long long seed = -1;
     bool json = false;
     std::vector<std::string> sets;
+    std::string preset;
+    std::string trajectory_csv;
+    double snapshot_every = 0.2;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "Run one scene headless and print a summary");
-  cmd->add_option("--scene", opt->scene, "Scene YAML file (see config/main_experiment.yaml)")->required();
-  cmd->add_option("--duration", opt->duration, "Simulated seconds (default: the scene's run.duration_s)")
+  cmd->add_option("--scene", opt->scene, "Scene YAML file (see config/main_experiment.yaml)")
+      ->required();
+  cmd->add_option("--duration", opt->duration,
+                  "Simulated seconds (default: the scene's run.duration_s)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", opt->seed, "Seed of the initial velocities (default: the scene's initial.seed)");
-  cmd->add_option("--set", opt->sets, "Override a scene key, e.g. --set vibration.gamma=4 (repeatable)");
+  cmd->add_option("--seed", opt->seed,
+                  "Seed of the initial velocities (default: the scene's initial.seed)");
+  cmd->add_option("--set", opt->sets,
+                  "Override a scene key, e.g. --set vibration.gamma=4 (repeatable)");
+  cmd->add_option("--preset", opt->preset,
+                  "Accuracy preset applied before --set (docs/tradeoff.md): " +
+                      CLI::detail::join(preset_names(), ", "));
   cmd->add_flag("--json", opt->json, "Print the summary as one JSON object");
+  cmd->add_option("--trajectory-csv", opt->trajectory_csv,
+                  "Also write the Fig. 1 trajectory CSV: floor and intruder rows at the scene's "
+                  "output.intruder_rate_hz, bed snapshots every --snapshot-every");
+  cmd->add_option("--snapshot-every", opt->snapshot_every,
+                  "Seconds between bed snapshots in --trajectory-csv (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([opt]() {
     Scene scene = load_scene_file(opt->scene);
     if (opt->seed >= 0) scene.seed = static_cast<std::uint64_t>(opt->seed);
+    if (!opt->preset.empty()) apply_preset(scene, opt->preset);
     apply_overrides(scene, opt->sets);
     const double duration = opt->duration > 0.0 ? opt->duration : scene.duration_s;
-    const RunSummary s = run_scene(scene, duration);
+    RunSummary s;
+    if (opt->trajectory_csv.empty()) {
+      s = run_scene(scene, duration);
+    } else {
+      std::vector<an::TrajectoryFrame> frames;
+      double inserted = std::nan("");
+      s = run_with_trajectory(scene, duration, opt->snapshot_every, frames, inserted);
+      an::write_csv_file(opt->trajectory_csv, [&](std::ostream& os) {
+        an::write_trajectory_csv(os, frames, scene.width_m(), scene.granule_diameter_m, inserted);
+      });
+      fmt::print(stderr, "run: wrote {} frames to {}\n", frames.size(), opt->trajectory_csv);
+    }
     fmt::print("{}\n", opt->json ? to_json(s) : to_text(s));
     if (!s.completed) throw CLI::RuntimeError(2);
   });
