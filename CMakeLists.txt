@@ -63,13 +63,12 @@ if(VIBROBED_WITH_ROS)
   add_library(vibrobed_ros ${VIBROBED_ROS_SOURCES})
   target_link_libraries(vibrobed_ros PUBLIC vibrobed_scene vibrobed_core ${catkin_LIBRARIES} fmt::fmt)
   target_compile_options(vibrobed_ros PRIVATE ${VIBROBED_WARNINGS})
+  target_compile_definitions(vibrobed_ros PRIVATE VIBROBED_VERSION="${vibrobed_VERSION}")
   add_dependencies(vibrobed_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/vibrobed_node_main.cpp)  # TEMP while the node is written
   add_executable(vibrobed_node src/ros/vibrobed_node_main.cpp)
   target_link_libraries(vibrobed_node vibrobed_ros)
   target_compile_options(vibrobed_node PRIVATE ${VIBROBED_WARNINGS})
-  endif()
 
   # --- Headless command line: runs scenes, the ensemble, wavelength tests, analysis ---
   file(GLOB VIBROBED_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
@@ -82,7 +81,7 @@ if(VIBROBED_WITH_ROS)
   install(TARGETS vibrobed_core vibrobed_scene vibrobed_ros
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-  install(TARGETS vibrobed RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(TARGETS vibrobed_node vibrobed RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(DIRECTORY include/vibrobed/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
   install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 endif()

@@ -8,6 +8,7 @@ PKGS=(
   libroscpp-dev ros-message-generation ros-message-runtime
   libstd-msgs-dev libstd-srvs-dev libgeometry-msgs-dev libvisualization-msgs-dev
   libros-rosgraph-msgs-dev python3-rosgraph-msgs
+  ros-std-msgs ros-geometry-msgs
   python3-geometry-msgs python3-visualization-msgs python3-std-srvs
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   librosbag-dev python3-rosbag librostest-dev python3-rostest

@@ -1,0 +1,316 @@
+// Unit tests of the pure Engine/DiskState -> message converters (src/ros/converters.cpp).
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "vibrobed/core/engine.hpp"
+#include "vibrobed/ros/converters.hpp"
+
+namespace vibrobed {
+namespace {
+
+constexpr double kD0 = 1.5e-3;
+
+BedGeometry geometry(bool periodic = true) {
+  BedGeometry g;
+  g.width_m = 30 * kD0;
+  g.ceiling_m = 200 * kD0;
+  g.periodic_x = periodic;
+  g.granule_diameter_m = kD0;
+  g.granule_mass_kg = 1e-5;
+  return g;
+}
+
+DiskState granule(double x, double y, double vx = 0.0, double vy = 0.0) {
+  DiskState d;
+  d.position_m = Vec2(x, y);
+  d.velocity_mps = Vec2(vx, vy);
+  d.radius_m = 0.5 * kD0;
+  d.mass_kg = 1e-5;
+  return d;
+}
+
+DiskState intruder_disk() {
+  DiskState d = granule(0.02, 0.03, 0.1, -0.2);
+  d.radius_m = 2.5 * kD0;
+  d.mass_kg = 4e-5;
+  d.theta_rad = 0.7;
+  d.omega_radps = -3.0;
+  d.image_x = -2;
+  d.intruder = true;
+  return d;
+}
+
+FloorMotion floor_motion() {
+  FloorMotion f;
+  f.omega_radps = 2 * kPi * 10.0;
+  f.amplitude_m = 3.6 * 9.8 / (f.omega_radps * f.omega_radps);
+  return f;
+}
+
+const visualization_msgs::Marker* find(const visualization_msgs::MarkerArray& a,
+                                       const std::string& ns, int id) {
+  for (const auto& m : a.markers)
+    if (m.ns == ns && m.id == id) return &m;
+  return nullptr;
+}
+
+Scene small_scene() {
+  Scene s;
+  s.num_granules = 40;
+  s.width_d0 = 20;
+  s.intruder.enabled = true;
+  s.intruder.insert_time_s = 0.05;
+  s.intruder.diameter_ratio = 5;
+  s.intruder.mass_ratio = 3;
+  s.intruder.height_d0 = 30;
+  return s;
+}
+
+TEST(Converters, ToRosTimeRoundsToNanosecondsAndClampsAtZero) {
+  EXPECT_EQ(to_ros_time(1.5).sec, 1u);
+  EXPECT_EQ(to_ros_time(1.5).nsec, 500000000u);
+  EXPECT_EQ(to_ros_time(0.01).toNSec(), 10000000u);
+  EXPECT_EQ(to_ros_time(3.0 / 100).toNSec(), 30000000u);
+  EXPECT_TRUE(to_ros_time(0.0).isZero());
+  EXPECT_TRUE(to_ros_time(-1.0).isZero());
+  EXPECT_TRUE(to_ros_time(std::nan("")).isZero());
+}
+
+TEST(Converters, IntruderStateAbsentIsAllZero) {
+  const IntruderState s = make_intruder_state(std::nullopt, geometry(), 0.0, to_ros_time(0.25));
+  EXPECT_FALSE(s.present);
+  EXPECT_EQ(s.header.frame_id, "bed");
+  EXPECT_EQ(s.header.stamp, to_ros_time(0.25));
+  EXPECT_EQ(s.x_m, 0.0);
+  EXPECT_EQ(s.diameter_ratio, 0.0);
+  EXPECT_EQ(s.bottom_height_m, 0.0);
+}
+
+TEST(Converters, IntruderStateUnwrapsXAndGivesRatios) {
+  const DiskState d = intruder_disk();
+  const IntruderState s = make_intruder_state(d, geometry(), 0.6, to_ros_time(1.0));
+  ASSERT_TRUE(s.present);
+  EXPECT_DOUBLE_EQ(s.x_m, 0.02);
+  EXPECT_DOUBLE_EQ(s.x_unwrapped_m, 0.02 - 2 * 30 * kD0);
+  EXPECT_DOUBLE_EQ(s.y_m, 0.03);
+  EXPECT_DOUBLE_EQ(s.vx_mps, 0.1);
+  EXPECT_DOUBLE_EQ(s.vy_mps, -0.2);
+  EXPECT_DOUBLE_EQ(s.theta_rad, 0.7);
+  EXPECT_DOUBLE_EQ(s.omega_radps, -3.0);
+  EXPECT_NEAR(s.diameter_ratio, 5.0, 1e-12);
+  EXPECT_NEAR(s.mass_ratio, 4.0, 1e-12);
+  EXPECT_NEAR(s.bottom_height_m, 0.03 - 2.5 * kD0, 1e-15);
+  EXPECT_DOUBLE_EQ(s.inserted_at_s, 0.6);
+  // With side walls there are no periodic images to unwrap.
+  EXPECT_DOUBLE_EQ(make_intruder_state(d, geometry(false), 0.6, {}).x_unwrapped_m, 0.02);
+}
+
+TEST(Converters, IntruderPoseRotatesAboutZ) {
+  IntruderState s = make_intruder_state(intruder_disk(), geometry(), 0.6, to_ros_time(1.0));
+  s.theta_rad = kPi / 2;
+  const auto pose = make_intruder_pose(s);
+  EXPECT_EQ(pose.header.frame_id, "bed");
+  EXPECT_EQ(pose.header.stamp, s.header.stamp);
+  EXPECT_DOUBLE_EQ(pose.pose.position.x, s.x_m);
+  EXPECT_DOUBLE_EQ(pose.pose.position.y, s.y_m);
+  EXPECT_DOUBLE_EQ(pose.pose.position.z, 0.0);
+  EXPECT_NEAR(pose.pose.orientation.z, std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(pose.pose.orientation.w, std::sqrt(0.5), 1e-15);
+}
+
+TEST(Converters, BedStateHasEveryDiskAndTheFloorAtThatTime) {
+  const std::vector<DiskState> disks = {granule(0.001, 0.002, 0.1, 0.2), intruder_disk(),
+                                        granule(0.03, 0.004)};
+  const FloorMotion f = floor_motion();
+  const BedState b = make_bed_state(disks, f, 0.0125, geometry(), to_ros_time(0.0125));
+  EXPECT_EQ(b.header.frame_id, "bed");
+  EXPECT_DOUBLE_EQ(b.floor_y_m, f.y(0.0125));
+  EXPECT_DOUBLE_EQ(b.floor_vy_mps, f.vy(0.0125));
+  EXPECT_NEAR(b.frequency_hz, 10.0, 1e-12);
+  EXPECT_NEAR(b.gamma, 3.6, 1e-12);
+  EXPECT_DOUBLE_EQ(b.amplitude_m, f.amplitude_m);
+  EXPECT_DOUBLE_EQ(b.width_m, 30 * kD0);
+  EXPECT_DOUBLE_EQ(b.ceiling_y_m, 200 * kD0);
+  EXPECT_TRUE(b.periodic_x);
+  EXPECT_EQ(b.intruder_index, 1);
+  ASSERT_EQ(b.x_m.size(), 3u);
+  ASSERT_EQ(b.theta_rad.size(), 3u);
+  EXPECT_FLOAT_EQ(b.x_m[0], 0.001f);
+  EXPECT_FLOAT_EQ(b.vy_mps[0], 0.2f);
+  EXPECT_FLOAT_EQ(b.radius_m[1], static_cast<float>(2.5 * kD0));
+  EXPECT_FLOAT_EQ(b.theta_rad[1], 0.7f);
+  EXPECT_FLOAT_EQ(b.omega_radps[1], -3.0f);
+}
+
+TEST(Converters, FromTheEngineMatchTheEngineState) {
+  Engine engine(small_scene());
+  engine.advance_to(0.2);
+  const double offset = 7.5;  // the node's clock offset after resets
+  const BedState bed = make_bed_state(engine, offset);
+  EXPECT_NEAR(bed.header.stamp.toSec(), 7.7, 1e-9);
+  EXPECT_DOUBLE_EQ(bed.floor_y_m, engine.floor_y(0.2));
+  ASSERT_EQ(bed.x_m.size(), engine.num_disks());
+  for (std::size_t i = 0; i < engine.num_disks(); ++i) {
+    const DiskState d = engine.disk(i);
+    ASSERT_FLOAT_EQ(bed.x_m[i], static_cast<float>(d.position_m.x()));
+    ASSERT_FLOAT_EQ(bed.y_m[i], static_cast<float>(d.position_m.y()));
+  }
+  ASSERT_TRUE(engine.intruder_index().has_value());
+  EXPECT_EQ(bed.intruder_index, static_cast<int>(*engine.intruder_index()));
+
+  const IntruderState s = make_intruder_state(engine, offset);
+  ASSERT_TRUE(s.present);
+  EXPECT_NEAR(s.diameter_ratio, 5.0, 1e-12);
+  EXPECT_NEAR(s.mass_ratio, 3.0, 1e-12);
+  EXPECT_NEAR(s.inserted_at_s, offset + engine.intruder_inserted_at_s(), 1e-12);
+  EXPECT_GE(engine.intruder_inserted_at_s(), 0.05);
+  EXPECT_EQ(s.header.stamp, bed.header.stamp);
+
+  Engine before(small_scene());
+  before.advance_to(0.01);
+  EXPECT_FALSE(make_intruder_state(before).present);
+  EXPECT_EQ(make_bed_state(before).intruder_index, -1);
+}
+
+TEST(Converters, MarkersShowGranulesIntruderFloorAndWalls) {
+  const std::vector<DiskState> disks = {granule(0.0002, 0.002), intruder_disk(),
+                                        granule(0.03, 0.004, 0.0, 10.0)};
+  const BedState bed = make_bed_state(disks, floor_motion(), 0.0, geometry(), to_ros_time(2.0));
+  const auto array = make_markers(bed, MarkerOptions{});
+  for (const auto& m : array.markers) {
+    EXPECT_EQ(m.header.frame_id, "bed");
+    EXPECT_EQ(m.header.stamp, to_ros_time(2.0));
+  }
+  const auto* granules = find(array, "granules", 0);
+  ASSERT_NE(granules, nullptr);
+  EXPECT_EQ(granules->type, visualization_msgs::Marker::SPHERE_LIST);
+  EXPECT_NEAR(granules->scale.x, kD0, 1e-9);
+  // Two granules, the first across the periodic seam and drawn twice; no intruder in it.
+  ASSERT_EQ(granules->points.size(), 3u);
+  ASSERT_EQ(granules->colors.size(), 3u);
+  EXPECT_NEAR(granules->points[1].x, 0.0002 + 30 * kD0, 1e-9);
+  EXPECT_FLOAT_EQ(granules->colors[2].r, 1.0f);  // fast granule: red end of the scale
+
+  const auto* body = find(array, "intruder", 0);
+  ASSERT_NE(body, nullptr);
+  EXPECT_EQ(body->action, visualization_msgs::Marker::ADD);
+  EXPECT_EQ(body->type, visualization_msgs::Marker::SPHERE);
+  EXPECT_NEAR(body->scale.x, 5 * kD0, 1e-9);  // true size
+  EXPECT_NEAR(body->pose.position.x, 0.02, 1e-9);
+  ASSERT_NE(find(array, "intruder", 1), nullptr);  // the spoke
+  ASSERT_NE(find(array, "intruder", 2), nullptr);
+  EXPECT_EQ(find(array, "intruder", 2)->action, visualization_msgs::Marker::DELETE);
+
+  const auto* floor = find(array, "floor", 0);
+  ASSERT_NE(floor, nullptr);
+  ASSERT_EQ(floor->points.size(), 2u);
+  EXPECT_DOUBLE_EQ(floor->points[0].y, bed.floor_y_m);
+  EXPECT_DOUBLE_EQ(floor->points[1].x, 30 * kD0);
+  const auto* walls = find(array, "walls", 0);
+  ASSERT_NE(walls, nullptr);
+  ASSERT_EQ(walls->points.size(), 6u);
+  EXPECT_DOUBLE_EQ(walls->points[0].y, 200 * kD0);  // ceiling
+  EXPECT_LT(walls->colors[2].a, 1.0f);              // periodic seams drawn dimmer
+  ASSERT_NE(find(array, "info", 0), nullptr);
+  EXPECT_NE(find(array, "info", 0)->text.find("f = 10.00 Hz"), std::string::npos);
+
+  // Without an intruder its markers are deleted; with walls they are solid.
+  const BedState plain = make_bed_state({granule(0.01, 0.002)}, floor_motion(), 0.0,
+                                        geometry(false), to_ros_time(2.0));
+  const auto array2 = make_markers(plain, MarkerOptions{});
+  EXPECT_EQ(find(array2, "intruder", 0)->action, visualization_msgs::Marker::DELETE);
+  EXPECT_EQ(find(array2, "walls", 0)->colors[2].a, 1.0f);
+  EXPECT_EQ(find(array2, "granules", 0)->points.size(), 1u);
+}
+
+TEST(Converters, SpeedColourScale) {
+  const double ref = 0.5;
+  const auto slow = speed_colour(0.0, ref);
+  EXPECT_FLOAT_EQ(slow.b, 1.0f);
+  EXPECT_LT(slow.r, 0.2f);
+  const auto mid = speed_colour(0.25, ref);  // s = 0.5: green
+  EXPECT_GT(mid.g, 0.8f);
+  EXPECT_LT(mid.r, 0.2f);
+  EXPECT_LT(mid.b, 0.3f);
+  const auto fast = speed_colour(0.5, ref);
+  EXPECT_FLOAT_EQ(fast.r, 1.0f);
+  EXPECT_LT(fast.g, 0.2f);
+  const auto faster = speed_colour(5.0, ref);  // clamped
+  EXPECT_FLOAT_EQ(faster.r, fast.r);
+  EXPECT_FLOAT_EQ(faster.g, fast.g);
+  EXPECT_FLOAT_EQ(speed_colour(std::nan(""), ref).a, 1.0f);
+  // Red rises monotonically through the upper half of the scale.
+  float previous = -1.0f;
+  for (double v = 0.25; v <= 0.5; v += 0.01) {
+    const float r = speed_colour(v, ref).r;
+    EXPECT_GE(r, previous);
+    previous = r;
+  }
+}
+
+TEST(Converters, ColourReferenceIsTheFloorPeakSpeed) {
+  const BedState bed =
+      make_bed_state({granule(0.01, 0.002)}, floor_motion(), 0.0, geometry(), to_ros_time(1.0));
+  EXPECT_NEAR(colour_reference_speed(bed), 3.6 * 9.8 / (2 * kPi * 10.0), 1e-12);
+  BedState still = bed;
+  still.amplitude_m = 0.0;
+  EXPECT_NEAR(colour_reference_speed(still), std::sqrt(9.8 * kD0), 1e-6);
+}
+
+TEST(Converters, PerformanceRatesOverTheInterval) {
+  PerformanceSample a, b;
+  a.wall_s = 10.0;
+  a.sim_s = 4.0;
+  a.stats.events.pair = 1000;
+  b.wall_s = 12.0;
+  b.sim_s = 5.0;
+  b.stats.events.pair = 4000;
+  b.stats.events.floor = 1000;
+  b.stats.overlap_repairs = 2;
+  b.stats.below_floor_repairs = 1;
+  b.stats.tc_activations = 7;
+  const Performance p = make_performance(a, b, 1.0, false, to_ros_time(5.0));
+  EXPECT_DOUBLE_EQ(p.real_time_factor, 0.5);
+  EXPECT_DOUBLE_EQ(p.target_real_time_factor, 1.0);
+  EXPECT_DOUBLE_EQ(p.events_per_wall_second, 2000.0);
+  EXPECT_DOUBLE_EQ(p.events_per_sim_second, 4000.0);
+  EXPECT_EQ(p.events_total, 5000u);
+  EXPECT_EQ(p.pair_events, 4000u);
+  EXPECT_EQ(p.floor_events, 1000u);
+  EXPECT_EQ(p.repairs, 3u);
+  EXPECT_EQ(p.collapse_activations, 7u);
+  EXPECT_FALSE(p.keeping_up);
+  // After a reset the counters restart: the interval counts from zero.
+  PerformanceSample c = b;
+  c.wall_s = 13.0;
+  c.sim_s = 6.0;
+  c.stats = RunStats{};
+  c.stats.events.pair = 100;
+  EXPECT_DOUBLE_EQ(make_performance(b, c, 1.0, true, {}).events_per_sim_second, 100.0);
+}
+
+TEST(Converters, RunInfoCarriesThePackageVersion) {
+  const RunInfo info = make_run_info("scene.yaml", "name: x\n", 42, to_ros_time(0.001));
+  EXPECT_EQ(info.scene_file, "scene.yaml");
+  EXPECT_EQ(info.scene_yaml, "name: x\n");
+  EXPECT_EQ(info.seed, 42u);
+  // The version compiled in equals package.xml's.
+  const std::string here = __FILE__;
+  const std::string manifest = here.substr(0, here.rfind("/test/ros/")) + "/package.xml";
+  std::ifstream in(manifest);
+  ASSERT_TRUE(in.good()) << manifest;
+  std::stringstream text;
+  text << in.rdbuf();
+  std::smatch m;
+  const std::string xml = text.str();
+  ASSERT_TRUE(std::regex_search(xml, m, std::regex("<version>([^<]+)</version>")));
+  EXPECT_EQ(info.package_version, m[1].str());
+}
+
+}  // namespace
+}  // namespace vibrobed
