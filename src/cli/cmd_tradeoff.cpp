@@ -72,7 +72,7 @@ struct Options {
   double intruder_diameter = 7.0;
   double intruder_mass = 1.0;
   double sample_rate_hz = 1000.0;
-  std::string knobs = "vcrit_tc,vcrit_only,tc_s,floor_tol,watchdog";
+  std::string knobs = "vcrit_tc,vcrit_only,tc_s,floor_tol,watchdog,v_rebound";
   int jobs = 0;
   std::uint64_t seed = 1;
   std::string out;
@@ -87,11 +87,13 @@ struct Knobs {
   double tc_s = 1e-5;
   double floor_tolerance_m = 1e-12;
   double watchdog = 2000;
+  double v_rebound_mps = 0.0;
 
   bool same(const Knobs& o) const {
     return collapse == o.collapse && v_crit_mps == o.v_crit_mps &&
            (collapse == CollapseModel::VCrit || tc_s == o.tc_s) &&
-           floor_tolerance_m == o.floor_tolerance_m && watchdog == o.watchdog;
+           floor_tolerance_m == o.floor_tolerance_m && watchdog == o.watchdog &&
+           v_rebound_mps == o.v_rebound_mps;
   }
   void apply(Scene& s) const {
     s.collapse = collapse;
@@ -99,6 +101,7 @@ struct Knobs {
     s.tc_s = tc_s;
     s.floor_tolerance_m = floor_tolerance_m;
     s.max_events_per_disk_per_ms = watchdog;
+    s.v_rebound_mps = v_rebound_mps;
   }
 };
 
@@ -158,9 +161,16 @@ std::vector<Setting> make_settings(const Knobs& ref, const std::string& knob_lis
         k.watchdog = v;
         add("watchdog (vcrit only)", fmt::format("{:g}", v), k);
       }
+    } else if (item == "v_rebound") {
+      for (double v : {1e-4, 1e-3, 3e-3, 1e-2, 3e-2}) {
+        Knobs k = ref;
+        k.v_rebound_mps = v;
+        add("v_rebound_mps", fmt::format("{:g}", v), k);
+      }
     } else if (!item.empty()) {
       throw std::invalid_argument(fmt::format(
-          "--knobs: unknown knob '{}' (allowed: vcrit_tc, vcrit_only, tc_s, floor_tol, watchdog)",
+          "--knobs: unknown knob '{}' (allowed: vcrit_tc, vcrit_only, tc_s, floor_tol, watchdog, "
+          "v_rebound)",
           item));
     }
   }
@@ -647,8 +657,9 @@ void register_tradeoff(CLI::App& app) {
                   "Snapshots per simulated second for the profiles and h(x)")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1e6));
-  cmd->add_option("--knobs", opt->knobs,
-                  "Comma-separated sweeps: vcrit_tc, vcrit_only, tc_s, floor_tol, watchdog")
+  cmd->add_option(
+         "--knobs", opt->knobs,
+         "Comma-separated sweeps: vcrit_tc, vcrit_only, tc_s, floor_tol, watchdog, v_rebound")
       ->capture_default_str();
   cmd->add_option("--jobs", opt->jobs, "Parallel runs (0: all cores)")
       ->capture_default_str()
@@ -674,6 +685,7 @@ void register_tradeoff(CLI::App& app) {
     ref.v_crit_mps = refscene.v_crit_mps;
     ref.tc_s = refscene.tc_s;
     ref.floor_tolerance_m = refscene.floor_tolerance_m;
+    ref.v_rebound_mps = refscene.v_rebound_mps;
     ref.watchdog = main.max_events_per_disk_per_ms;
     ctx.bed = main;
     ctx.bed.intruder.enabled = false;
@@ -811,7 +823,7 @@ void register_tradeoff(CLI::App& app) {
             "# whose runs this row reuses (identical knobs), or -1.\n";
       meta(os);
       os << "row,knob,value,same_as,collapse_model,v_crit_mps,tc_s,floor_tolerance_m,"
-            "max_events_per_disk_per_ms,bed_runs,bed_stopped,bed_wall_s_per_sim_s,"
+            "max_events_per_disk_per_ms,v_rebound_mps,bed_runs,bed_stopped,bed_wall_s_per_sim_s,"
             "bed_cpu_s_per_sim_s,bed_events_per_sim_s,bed_steady_cpu_s_per_sim_s,"
             "bed_steady_events_per_sim_s,wave_runs,wave_stopped,"
             "wave_wall_s_per_sim_s,wave_cpu_s_per_sim_s,wave_events_per_sim_s,intr_runs,"
@@ -825,7 +837,8 @@ void register_tradeoff(CLI::App& app) {
         const Result& r = results[s];
         os << s << "," << st.knob << "," << (st.value.empty() ? "-" : st.value) << "," << st.same_as
            << "," << model_name(st.k.collapse) << "," << num(st.k.v_crit_mps) << ","
-           << num(st.k.tc_s) << "," << num(st.k.floor_tolerance_m) << "," << num(st.k.watchdog);
+           << num(st.k.tc_s) << "," << num(st.k.floor_tolerance_m) << "," << num(st.k.watchdog)
+           << "," << num(st.k.v_rebound_mps);
         for (const Cost* c : {&r.bed, &r.wave, &r.intr}) {
           os << "," << c->runs << "," << c->stopped << "," << num(c->wall_per_sim) << ","
              << num(c->cpu_per_sim) << "," << num(c->events_per_sim);
@@ -898,9 +911,9 @@ void register_tradeoff(CLI::App& app) {
         wall_total);
     txt += fmt::format(
         "# reference ({}): collapse.model={} v_crit={:g} m/s tc_s={:g} s floor_tolerance={:g} m "
-        "watchdog={:g}\n",
+        "watchdog={:g} v_rebound={:g} m/s\n",
         o.reference, model_name(ref.collapse), ref.v_crit_mps, ref.tc_s, ref.floor_tolerance_m,
-        ref.watchdog);
+        ref.watchdog, ref.v_rebound_mps);
     txt += fmt::format(
         "# reference observables: T_bed = {:.4g} +- {:.2g} m^2/s^2, h_cm = {:.3f} +- {:.3f} d0, "
         "lambda = {:.2f} +- {:.2f} d0 ({} seeds), D = {:.4g} +- {:.2g} cm^2/s ({} trials)\n",

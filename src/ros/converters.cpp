@@ -5,10 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#ifndef VIBROBED_VERSION
 #ifndef VIBROBED_VERSION  // set by CMake from package.xml
 #define VIBROBED_VERSION "0.1.0"
-#endif
 #endif
 
 namespace vibrobed {
