@@ -1,0 +1,50 @@
+// Accuracy presets: named sets of the engine's accuracy knobs, chosen from the measurements
+// of `vibrobed tradeoff` (docs/tradeoff.md gives each preset's measured cost and error).
+//
+// A preset sets ONLY accuracy knobs -- collapse.model, collapse.v_crit_mps, collapse.tc_s,
+// collapse.v_rebound_mps and numerics.floor_tolerance_m -- and never the physics of the scene
+// (contacts, restitution model, container, vibration, granules, intruder) nor the watchdog or
+// output rates.
+//
+//   accurate  the paper's settings as far as they run: v_crit = 1e-6 m/s (paper) with the TC
+//             model at the smallest t_c that ran every seed measured, the tightest floor
+//             tolerance of the study
+//   default   the engine defaults (Scene{}), i.e. what a scene file without these keys gets
+//   fast      cheaper, with no error the study could distinguish from its statistical noise
+//   realtime  cheapest setting measured whose errors stay within a few percent
+//
+// Use: load the scene, apply_preset(), then the --set / ~param overrides, then validate().
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "vibrobed/core/scene.hpp"
+
+namespace vibrobed {
+
+/// The accuracy knobs a preset sets.
+struct PresetValues {
+  CollapseModel collapse = CollapseModel::TC;
+  double v_crit_mps = 1e-6;
+  double tc_s = 1e-5;
+  double floor_tolerance_m = 1e-12;
+  double v_rebound_mps = 0.0;  ///< minimum rebound speed (0: off)
+};
+
+/// The preset names, in order of decreasing accuracy: accurate, default, fast, realtime.
+std::vector<std::string> preset_names();
+
+/// The knob values of a preset. Throws SceneError (key "preset") naming the allowed names.
+PresetValues preset_values(const std::string& name);
+
+/// Sets the accuracy knobs of `scene` to the preset's values (nothing else changes). Throws
+/// SceneError (key "preset") listing the allowed names for an unknown name. The result is
+/// valid whenever the scene was.
+void apply_preset(Scene& scene, const std::string& name);
+
+/// One line describing the preset's values, e.g. "collapse.model=tc collapse.v_crit_mps=1e-06
+/// collapse.tc_s=1e-05 numerics.floor_tolerance_m=1e-12".
+std::string describe_preset(const std::string& name);
+
+}  // namespace vibrobed
