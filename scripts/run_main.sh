@@ -10,8 +10,8 @@ for a in "$@"; do [[ "$a" == rviz:=true ]] && export VIBROBED_RVIZ=1; done
 bash scripts/install_deps.sh
 bash scripts/build.sh
 export PATH=/usr/bin:/bin:$PATH
-export ROS_HOME=${ROS_HOME:-$ROOT/build/ros_home}
+export ROS_HOME=${ROS_HOME:-$ROOT/build-release/ros_home}
 mkdir -p "$ROS_HOME"
 # shellcheck disable=SC1091
-source build/devel/setup.bash
+source build-release/devel/setup.bash
 exec roslaunch vibrobed vibrobed.launch "$@"

@@ -7,13 +7,13 @@ ROOT=$(pwd)
 bash scripts/install_deps.sh
 bash scripts/build.sh
 export PATH=/usr/bin:/bin:$PATH
-export ROS_HOME=$ROOT/build/ros_home
+export ROS_HOME=$ROOT/build-release/ros_home
 mkdir -p "$ROS_HOME"
-cmake --build build --target tests -- -j"$(nproc)"
+cmake --build build-release --target tests -- -j"$(nproc)"
 # shellcheck disable=SC1091
-source build/devel/setup.bash
-rm -rf build/test_results
-cd build
+source build-release/devel/setup.bash
+rm -rf build-release/test_results
+cd build-release
 status=0
 ctest --output-on-failure -j2 --timeout 900 || status=$?
 # catkin's own verdict over the result files (a rostest counts twice: rostest-*.xml and rosunit-*.xml)

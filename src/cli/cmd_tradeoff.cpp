@@ -162,7 +162,7 @@ std::vector<Setting> make_settings(const Knobs& ref, const std::string& knob_lis
         add("watchdog (vcrit only)", fmt::format("{:g}", v), k);
       }
     } else if (item == "v_rebound") {
-      for (double v : {1e-4, 1e-3, 3e-3, 1e-2, 3e-2}) {
+      for (double v : {1e-4, 1e-3, 1e-2, 3e-2}) {
         Knobs k = ref;
         k.v_rebound_mps = v;
         add("v_rebound_mps", fmt::format("{:g}", v), k);
@@ -686,7 +686,7 @@ void register_tradeoff(CLI::App& app) {
     ref.tc_s = refscene.tc_s;
     ref.floor_tolerance_m = refscene.floor_tolerance_m;
     ref.v_rebound_mps = refscene.v_rebound_mps;
-    ref.watchdog = main.max_events_per_disk_per_ms;
+    ref.watchdog = refscene.max_events_per_disk_per_ms;
     ctx.bed = main;
     ctx.bed.intruder.enabled = false;
     ctx.wave = wave;

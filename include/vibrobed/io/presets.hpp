@@ -2,16 +2,17 @@
 // of `vibrobed tradeoff` (docs/tradeoff.md gives each preset's measured cost and error).
 //
 // A preset sets ONLY accuracy knobs -- collapse.model, collapse.v_crit_mps, collapse.tc_s,
-// collapse.v_rebound_mps and numerics.floor_tolerance_m -- and never the physics of the scene
-// (contacts, restitution model, container, vibration, granules, intruder) nor the watchdog or
-// output rates.
+// collapse.v_rebound_mps, numerics.floor_tolerance_m and numerics.max_events_per_disk_per_ms
+// (the watchdog) -- and never the physics of the scene (contacts, restitution model,
+// container, vibration, granules, intruder) nor the output rates.
 //
 //   accurate  the paper's settings as far as they run: v_crit = 1e-6 m/s (paper) with the TC
-//             model at the smallest t_c that ran every seed measured, the tightest floor
-//             tolerance of the study
-//   default   the engine defaults (Scene{}), i.e. what a scene file without these keys gets
-//   fast      cheaper, with no error the study could distinguish from its statistical noise
-//   realtime  cheapest setting measured whose errors stay within a few percent
+//             model at the smallest t_c of the study that ran every seed (1e-6 s, with the
+//             watchdog raised to 20000 so that the first landing's bursts pass), the
+//             tightest floor tolerance of the study (1e-14 m)
+//   default   the engine defaults (Scene{}): what a scene file without these keys gets
+//   fast      (see presets.cpp and docs/tradeoff.md)
+//   realtime  (see presets.cpp and docs/tradeoff.md)
 //
 // Use: load the scene, apply_preset(), then the --set / ~param overrides, then validate().
 #pragma once
@@ -30,6 +31,9 @@ struct PresetValues {
   double tc_s = 1e-5;
   double floor_tolerance_m = 1e-12;
   double v_rebound_mps = 0.0;  ///< minimum rebound speed (0: off)
+  /// The collapse watchdog: it decides whether a burst of events at the first landing ends
+  /// the run or is let through (it never changes a trajectory that completes).
+  double max_events_per_disk_per_ms = 2000;
 };
 
 /// The preset names, in order of decreasing accuracy: accurate, default, fast, realtime.
