@@ -398,8 +398,10 @@ void Engine::watchdog() {
       << scene_.max_events_per_disk_per_ms << " x " << disks_.size()
       << " disks); events so far: pair " << stats_.events.pair << ", floor " << stats_.events.floor
       << ", wall " << stats_.events.wall << ", cell " << stats_.events.cell_crossing
-      << "; collapse model " << (scene_.collapse == CollapseModel::TC ? "tc" : "vcrit")
-      << " (try collapse.model: tc or a larger collapse.tc_s)";
+      << "; collapse model " << (scene_.collapse == CollapseModel::TC ? "tc" : "vcrit") << " ("
+      << (scene_.collapse == CollapseModel::TC ? "try collapse.v_rebound_mps: 1e-2"
+                                               : "try collapse.model: tc")
+      << ", see docs/engine.md)";
   throw CollapseError(msg.str());
 }
 
