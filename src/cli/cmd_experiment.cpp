@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "run_summary.hpp"
 #include "vibrobed/io/scene_loader.hpp"
 #include "vibrobed/ros/converters.hpp"
 
@@ -27,26 +28,6 @@ namespace fs = std::filesystem;
 namespace vibrobed::cli {
 
 namespace {
-
-std::vector<double> parse_list(const std::string& text, const std::string& what) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size() || !std::isfinite(v) || v <= 0.0)
-      throw std::invalid_argument(fmt::format("--{}: '{}' is not a positive number (expected a comma-separated list like 1,2,4,8)", what, item));
-    out.push_back(v);
-  }
-  if (out.empty()) throw std::invalid_argument(fmt::format("--{}: empty list", what));
-  return out;
-}
 
 // splitmix64: derives independent trial seeds from one master seed.
 std::uint64_t mix(std::uint64_t x) {

@@ -78,12 +78,7 @@ RunSummary run_with_trajectory(const Scene& scene, double duration_s, double sna
     s.completed = false;
     s.error = e.what();
   }
-  s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  s.sim_time_s = engine.time();
-  s.stats = engine.stats();
-  s.kinetic_energy_J = engine.kinetic_energy_J();
-  s.energy_balance_error_J = engine.energy_balance_error_J();
-  s.num_disks = engine.num_disks();
+  fill_from_engine(s, engine, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   inserted_at_s = engine.intruder_index() ? engine.intruder_inserted_at_s() : std::nan("");
   return s;
 }

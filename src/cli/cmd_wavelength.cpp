@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "run_summary.hpp"
 #include "vibrobed/analysis/csv.hpp"
 #include "vibrobed/analysis/stats.hpp"
 #include "vibrobed/analysis/wavelength.hpp"
@@ -59,28 +60,6 @@ struct WavelengthOptions {
   std::string out;
   std::vector<std::string> sets;
 };
-
-std::vector<double> parse_list(const std::string& text, const std::string& what) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (item.empty() || used != item.size() || !std::isfinite(v) || v <= 0.0)
-      throw std::invalid_argument(fmt::format(
-          "--{}: '{}' is not a positive number (expected a comma-separated list like 5,10,20)",
-          what, item));
-    out.push_back(v);
-  }
-  if (out.empty()) throw std::invalid_argument(fmt::format("--{}: empty list", what));
-  return out;
-}
 
 /// One simulation: a distinct (f, Gamma, N).
 struct RunPoint {
