@@ -165,8 +165,9 @@ numerics:
   floor_tolerance_m: 1e-12
   # Collapse watchdog: the run stops with an error, instead of hanging, when more than this
   # many events happen per disk within one millisecond of simulated time (a Zeno cascade)
-  # [-]. Default: 2000. Allowed: > 0.
-  max_events_per_disk_per_ms: 2000
+  # [-]. Default: 500 (the main scene's steady state is below 1; a bed resting on a still
+  # floor under TC sustains about 1200 and is stopped). Allowed: > 0.
+  max_events_per_disk_per_ms: 500
 
 output:
   # Sampling rates of ~intruder/state and ~bed_state, in simulated time, so that what is

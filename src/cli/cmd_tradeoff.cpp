@@ -72,7 +72,8 @@ struct Options {
   double intruder_diameter = 7.0;
   double intruder_mass = 1.0;
   double sample_rate_hz = 1000.0;
-  std::string knobs = "vcrit_tc,vcrit_only,tc_s,floor_tol,watchdog,v_rebound";
+  std::string knobs =
+      "presets,vcrit_tc,vcrit_tc_plain,vcrit_only,tc_s,floor_tol,watchdog,v_rebound";
   int jobs = 0;
   std::uint64_t seed = 1;
   std::string out;
@@ -109,6 +110,17 @@ std::string model_name(CollapseModel m) {
   return m == CollapseModel::TC ? "tc" : "vcrit";
 }
 
+Knobs knobs_of(const Scene& s) {
+  Knobs k;
+  k.collapse = s.collapse;
+  k.v_crit_mps = s.v_crit_mps;
+  k.tc_s = s.tc_s;
+  k.floor_tolerance_m = s.floor_tolerance_m;
+  k.watchdog = s.max_events_per_disk_per_ms;
+  k.v_rebound_mps = s.v_rebound_mps;
+  return k;
+}
+
 struct Setting {
   std::string knob;   ///< the swept knob ("reference" for the reference)
   std::string value;  ///< its value, as text
@@ -132,12 +144,19 @@ std::vector<Setting> make_settings(const Knobs& ref, const std::string& knob_lis
   std::stringstream ss(knob_list);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    if (item == "vcrit_tc" || item == "vcrit_only") {
+    if (item == "vcrit_tc" || item == "vcrit_tc_plain" || item == "vcrit_only") {
+      // vcrit_tc: with TC, the rest at the reference; vcrit_tc_plain: with TC and without the
+      // minimum rebound (which overrides v_crit <= v_rebound); vcrit_only: the paper's rule
+      // alone (no TC, no minimum rebound).
+      const char* label = item == "vcrit_tc"         ? "v_crit (tc)"
+                          : item == "vcrit_tc_plain" ? "v_crit (tc; v_rebound 0)"
+                                                     : "v_crit (vcrit only)";
       for (double v : {1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2}) {
         Knobs k = ref;
         k.v_crit_mps = v;
-        k.collapse = item == "vcrit_tc" ? CollapseModel::TC : CollapseModel::VCrit;
-        add(item == "vcrit_tc" ? "v_crit (tc)" : "v_crit (vcrit only)", fmt::format("{:g}", v), k);
+        k.collapse = item == "vcrit_only" ? CollapseModel::VCrit : CollapseModel::TC;
+        if (item != "vcrit_tc") k.v_rebound_mps = 0.0;
+        add(label, fmt::format("{:g}", v), k);
       }
     } else if (item == "tc_s") {
       for (double v : {1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4}) {
@@ -153,24 +172,32 @@ std::vector<Setting> make_settings(const Knobs& ref, const std::string& knob_lis
         add("floor_tolerance_m", fmt::format("{:g}", v), k);
       }
     } else if (item == "watchdog") {
-      // The watchdog only decides when a cascade is declared; it matters with the v_crit
-      // rule alone (the paper's), where cascades happen.
+      // The watchdog only decides when a cascade is declared; it matters with the paper's
+      // v_crit rule alone (v_crit = 1e-6 m/s, no TC, no minimum rebound), where cascades happen.
       for (double v : {500.0, 2000.0, 20000.0}) {
         Knobs k = ref;
         k.collapse = CollapseModel::VCrit;
+        k.v_crit_mps = 1e-6;
+        k.v_rebound_mps = 0.0;
         k.watchdog = v;
         add("watchdog (vcrit only)", fmt::format("{:g}", v), k);
       }
     } else if (item == "v_rebound") {
-      for (double v : {1e-4, 1e-3, 1e-2, 3e-2}) {
+      for (double v : {0.0, 1e-4, 1e-3, 1e-2, 3e-2}) {
         Knobs k = ref;
         k.v_rebound_mps = v;
         add("v_rebound_mps", fmt::format("{:g}", v), k);
       }
+    } else if (item == "presets") {
+      for (const std::string& name : preset_names()) {
+        Scene scene;
+        apply_preset(scene, name);
+        add("preset", name, knobs_of(scene));
+      }
     } else if (!item.empty()) {
       throw std::invalid_argument(fmt::format(
-          "--knobs: unknown knob '{}' (allowed: vcrit_tc, vcrit_only, tc_s, floor_tol, watchdog, "
-          "v_rebound)",
+          "--knobs: unknown knob '{}' (allowed: presets, vcrit_tc, vcrit_tc_plain, vcrit_only, "
+          "tc_s, floor_tol, watchdog, v_rebound)",
           item));
     }
   }
@@ -417,6 +444,7 @@ struct Result {
   Cost bed, wave, intr;
   ProfileStats prof;
   MeanErr lambda_m;
+  std::vector<double> lambda_values_m;  ///< per completed seed with a significant peak
   an::DiffusionFit D;
   bool D_ok = false;
   std::string first_error;
@@ -424,6 +452,7 @@ struct Result {
   double T_err = kNaN, T_noise = kNaN, n_err = kNaN, n_noise = kNaN;
   double dT_bed_rel = kNaN, dT_bed_sigma = kNaN, dh_d0 = kNaN, dh_sigma = kNaN;
   double dlambda_rel = kNaN, dlambda_sigma = kNaN, dD_rel = kNaN, dD_sigma = kNaN;
+  double dlambda_pooled_sigma = kNaN;  ///< from the per-seed variance pooled over settings
 };
 
 Cost cost_of(const std::vector<const Run*>& runs) {
@@ -500,6 +529,8 @@ Result analyse(const std::vector<const Run*>& runs, double width_d0, std::uint64
   for (const Run* r : wave)
     if (r->completed) lam.push_back(r->lambda_m);
   res.lambda_m = mean_err(lam);
+  for (double x : lam)
+    if (std::isfinite(x)) res.lambda_values_m.push_back(x);
 
   std::vector<an::Trajectory> trials;
   for (const Run* r : intr)
@@ -657,9 +688,9 @@ void register_tradeoff(CLI::App& app) {
                   "Snapshots per simulated second for the profiles and h(x)")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1e6));
-  cmd->add_option(
-         "--knobs", opt->knobs,
-         "Comma-separated sweeps: vcrit_tc, vcrit_only, tc_s, floor_tol, watchdog, v_rebound")
+  cmd->add_option("--knobs", opt->knobs,
+                  "Comma-separated sweeps: presets, vcrit_tc, vcrit_tc_plain, vcrit_only, tc_s, "
+                  "floor_tol, watchdog, v_rebound")
       ->capture_default_str();
   cmd->add_option("--jobs", opt->jobs, "Parallel runs (0: all cores)")
       ->capture_default_str()
@@ -680,13 +711,7 @@ void register_tradeoff(CLI::App& app) {
     apply_overrides(wave, o.sets);
     Scene refscene = main;
     apply_preset(refscene, o.reference);
-    Knobs ref;
-    ref.collapse = refscene.collapse;
-    ref.v_crit_mps = refscene.v_crit_mps;
-    ref.tc_s = refscene.tc_s;
-    ref.floor_tolerance_m = refscene.floor_tolerance_m;
-    ref.v_rebound_mps = refscene.v_rebound_mps;
-    ref.watchdog = refscene.max_events_per_disk_per_ms;
+    const Knobs ref = knobs_of(refscene);
     ctx.bed = main;
     ctx.bed.intruder.enabled = false;
     ctx.wave = wave;
@@ -777,6 +802,30 @@ void register_tradeoff(CLI::App& app) {
       const int src = settings[s].same_as >= 0 ? settings[s].same_as : static_cast<int>(s);
       compare(results[s], ref_result, src == 0);
     }
+    // lambda's per-seed distribution is multimodal (the pattern's number of wavelengths in
+    // the box jumps between seeds), so a few seeds can all land in one mode and show a
+    // misleadingly small spread: the per-seed variance pooled over all distinct settings
+    // gives a steadier standard error of each difference.
+    {
+      double sum_var = 0.0;
+      int settings_pooled = 0;
+      for (std::size_t s = 0; s < settings.size(); ++s) {
+        if (settings[s].same_as >= 0 || results[s].lambda_values_m.size() < 3) continue;
+        const double sd = an::sample_stddev(results[s].lambda_values_m);
+        sum_var += sd * sd;
+        ++settings_pooled;
+      }
+      const double var_p = settings_pooled > 0 ? sum_var / settings_pooled : kNaN;
+      const double n_ref = ref_result.lambda_m.n;
+      for (std::size_t s = 0; s < settings.size(); ++s) {
+        const int src = settings[s].same_as >= 0 ? settings[s].same_as : static_cast<int>(s);
+        const double n = results[s].lambda_m.n;
+        if (n_ref > 0 && n > 0)
+          results[s].dlambda_pooled_sigma =
+              std::sqrt(var_p * (1.0 / n_ref + (src == 0 ? 0.0 : 1.0 / n))) /
+              ref_result.lambda_m.mean;
+      }
+    }
 
     // --- tradeoff.csv
     const double d0 = ctx.bed.granule_diameter_m;
@@ -819,7 +868,10 @@ void register_tradeoff(CLI::App& app) {
             "# for the reference row: its own standard error). T = granular temperature\n"
             "# [m^2/s^2], profiles binned in y/d0 above the mean floor; *_err_rel =\n"
             "# density-weighted relative RMS difference of the profile; lambda from the\n"
-            "# wavelength scene [m]; D from the intruder ensemble [m^2/s]. same_as: the row\n"
+            "# wavelength scene [m] (dlambda_pooled_sigma_rel: from the per-seed variance\n"
+            "# pooled over all settings, steadier than dlambda_sigma_rel for lambda's\n"
+            "# multimodal per-seed values); D from the intruder ensemble [m^2/s]. same_as: the "
+            "row\n"
             "# whose runs this row reuses (identical knobs), or -1.\n";
       meta(os);
       os << "row,knob,value,same_as,collapse_model,v_crit_mps,tc_s,floor_tolerance_m,"
@@ -831,12 +883,13 @@ void register_tradeoff(CLI::App& app) {
             "T_bed_m2ps2,T_bed_stderr_m2ps2,dT_bed_rel,dT_bed_sigma_rel,T_profile_err_rel,"
             "T_profile_noise_rel,n_profile_err_rel,n_profile_noise_rel,h_cm_d0,h_cm_stderr_d0,"
             "dh_cm_d0,dh_cm_sigma_d0,lambda_m,lambda_stderr_m,lambda_seeds,dlambda_rel,"
-            "dlambda_sigma_rel,D_m2ps,D_stderr_m2ps,D_trials,dD_rel,dD_sigma_rel,first_error\n";
+            "dlambda_sigma_rel,dlambda_pooled_sigma_rel,D_m2ps,D_stderr_m2ps,D_trials,dD_rel,dD_"
+            "sigma_rel,first_error\n";
       for (std::size_t s = 0; s < settings.size(); ++s) {
         const Setting& st = settings[s];
         const Result& r = results[s];
-        os << s << "," << st.knob << "," << (st.value.empty() ? "-" : st.value) << "," << st.same_as
-           << "," << model_name(st.k.collapse) << "," << num(st.k.v_crit_mps) << ","
+        os << s << "," << clean(st.knob) << "," << (st.value.empty() ? "-" : clean(st.value)) << ","
+           << st.same_as << "," << model_name(st.k.collapse) << "," << num(st.k.v_crit_mps) << ","
            << num(st.k.tc_s) << "," << num(st.k.floor_tolerance_m) << "," << num(st.k.watchdog)
            << "," << num(st.k.v_rebound_mps);
         for (const Cost* c : {&r.bed, &r.wave, &r.intr}) {
@@ -851,9 +904,10 @@ void register_tradeoff(CLI::App& app) {
            << num(r.prof.h_cm.mean) << "," << num(r.prof.h_cm.se) << "," << num(r.dh_d0) << ","
            << num(r.dh_sigma) << "," << num(r.lambda_m.mean) << "," << num(r.lambda_m.se) << ","
            << r.lambda_m.n << "," << num(r.dlambda_rel) << "," << num(r.dlambda_sigma) << ","
-           << num(r.D_ok ? r.D.D_m2ps : kNaN) << "," << num(r.D_ok ? r.D.stderr_m2ps() : kNaN)
-           << "," << (r.D_ok ? r.D.trials : 0) << "," << num(r.dD_rel) << "," << num(r.dD_sigma)
-           << "," << clean(r.first_error.substr(0, 160)) << "\n";
+           << num(r.dlambda_pooled_sigma) << "," << num(r.D_ok ? r.D.D_m2ps : kNaN) << ","
+           << num(r.D_ok ? r.D.stderr_m2ps() : kNaN) << "," << (r.D_ok ? r.D.trials : 0) << ","
+           << num(r.dD_rel) << "," << num(r.dD_sigma) << "," << clean(r.first_error.substr(0, 160))
+           << "\n";
       }
     });
 
@@ -925,8 +979,9 @@ void register_tradeoff(CLI::App& app) {
     txt +=
         "# errors in %: profile errors are density-weighted relative RMS differences, the "
         "others relative differences of the mean;\n# (s) = one standard error of that "
-        "difference (reference row: its own standard error); stopped = runs stopped by the "
-        "watchdog (bed/wavelength/intruder)\n";
+        "difference (reference row: its own standard error; lambda: from the per-seed variance "
+        "pooled over all settings);\n# stopped = runs stopped by the watchdog "
+        "(bed/wavelength/intruder)\n";
     txt += fmt::format("{:<31} {:>9} {:>8} {:>8} {:>7} {:>8} {:>13} {:>13} {:>13} {:>13} {:>13}\n",
                        "setting", "stopped", "wall/sim", "cpu/sim", "kev/sim", "ss cpu",
                        "T(y) err (s)", "n(y) err (s)", "T_bed d (s)", "lambda d (s)", "D d (s)");
@@ -940,7 +995,7 @@ void register_tradeoff(CLI::App& app) {
           fmt::format("{}/{}/{}", r.bed.stopped, r.wave.stopped, r.intr.stopped),
           r.bed.wall_per_sim, r.bed.cpu_per_sim, r.bed.events_per_sim / 1e3,
           r.bed.steady_cpu_per_sim, pair(r.T_err, r.T_noise), pair(r.n_err, r.n_noise),
-          pair(r.dT_bed_rel, r.dT_bed_sigma), pair(r.dlambda_rel, r.dlambda_sigma),
+          pair(r.dT_bed_rel, r.dT_bed_sigma), pair(r.dlambda_rel, r.dlambda_pooled_sigma),
           pair(r.dD_rel, r.dD_sigma));
     }
     txt += "# * = identical knobs to an earlier row (its runs are reused)\n";

@@ -17,13 +17,19 @@ struct Preset {
 // Keep in sync with docs/tradeoff.md ("Presets").
 const std::array<Preset, 4>& presets() {
   static const std::array<Preset, 4> table = {{
-      // The paper's v_crit with TC at the smallest t_c that ran every seed measured (1e-6 s:
-      // 40/40 main and 10/10 wavelength seeds with the watchdog at 20000, 39/40 at 2000).
-      {"accurate", {CollapseModel::TC, 1e-6, 1e-6, 1e-14, 0.0, 20000}},
-      // Scene{} defaults.
-      {"default", {CollapseModel::TC, 1e-6, 1e-5, 1e-12, 0.0, 2000}},
-      {"fast", {CollapseModel::TC, 1e-6, 1e-5, 1e-12, 0.0, 2000}},
-      {"realtime", {CollapseModel::TC, 1e-6, 1e-5, 1e-12, 0.0, 2000}},
+      // The paper's v_crit with TC at t_c = 3e-6 s, where the bed's temperature agrees with
+      // the paper's rule alone (t_c = 1e-5 s makes it 4 % hotter), plus the minimum rebound
+      // speed 1e-2 m/s: without it 1 in about 30 runs falls into a Zeno cascade at the first
+      // landing even with a 10x watchdog; with it 56/56 seeds ran and no observable moved
+      // beyond its statistical error (docs/tradeoff.md).
+      {"accurate", {CollapseModel::TC, 1e-6, 3e-6, 1e-14, 1e-2, 500}},
+      // Scene{} defaults: TC with t_c = 1e-5 s, no minimum rebound.
+      {"default", {CollapseModel::TC, 1e-6, 1e-5, 1e-12, 0.0, 500}},
+      // The default's t_c with the minimum rebound: never cascades, cheaper.
+      {"fast", {CollapseModel::TC, 1e-6, 1e-5, 1e-12, 1e-2, 500}},
+      // t_c = 3e-5 s with the minimum rebound: cheapest before the temperature error passes
+      // about 10 %; bounded event rate when f and Gamma change live (the node).
+      {"realtime", {CollapseModel::TC, 1e-6, 3e-5, 1e-12, 1e-2, 500}},
   }};
   return table;
 }

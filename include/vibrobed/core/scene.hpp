@@ -106,7 +106,7 @@ struct Scene {
   double floor_tolerance_m = 1e-12;  ///< floor contact declared when the gap is below this [m]
   /// Watchdog: a run stops with a CollapseError when more than this many events happen
   /// per disk within one millisecond of simulated time (a Zeno cascade), instead of hanging.
-  double max_events_per_disk_per_ms = 2000;
+  double max_events_per_disk_per_ms = 500;
 
   // Output rates used by the node and the batch commands (simulated time)
   double intruder_rate_hz = 100.0;  ///< ~intruder/state sampling [Hz of sim time]

@@ -7,12 +7,16 @@
 // container, vibration, granules, intruder) nor the output rates.
 //
 //   accurate  the paper's settings as far as they run: v_crit = 1e-6 m/s (paper) with the TC
-//             model at the smallest t_c of the study that ran every seed (1e-6 s, with the
-//             watchdog raised to 20000 so that the first landing's bursts pass), the
+//             model at t_c = 3e-6 s, where the bed's temperature agrees with the paper's rule
+//             alone; the minimum rebound speed 1e-2 m/s, which stops the rare Zeno cascades
+//             of the first landing without moving any observable beyond its error; the
 //             tightest floor tolerance of the study (1e-14 m)
 //   default   the engine defaults (Scene{}): what a scene file without these keys gets
-//   fast      (see presets.cpp and docs/tradeoff.md)
-//   realtime  (see presets.cpp and docs/tradeoff.md)
+//             (t_c = 1e-5 s: the bed is about 4 % hotter than with the paper's rule)
+//   fast      the default's t_c with the minimum rebound: never cascades at the vibrations
+//             tried, a little cheaper, the default's errors
+//   realtime  t_c = 3e-5 s with the minimum rebound: the cheapest setting before the
+//             temperature error passes about 10 %, for the node (f and Gamma change live)
 //
 // Use: load the scene, apply_preset(), then the --set / ~param overrides, then validate().
 #pragma once
