@@ -13,6 +13,8 @@
   <arg name="scene" default="$(find vibrobed)/config/main_experiment.yaml"/>
   <!-- "key=value; key=value" overrides of scene keys, e.g. "vibration.gamma=4" -->
   <arg name="overrides" default=""/>
+  <!-- accuracy preset: accurate | default | fast | realtime (docs/tradeoff.md); "" = the scene's -->
+  <arg name="preset" default=""/>
   <!-- start rviz with config/vibrobed.rviz -->
   <arg name="rviz" default="false"/>
   <!-- rosbag record of /clock and the state topics into $(arg bag) -->
@@ -43,6 +45,7 @@
           required="$(arg required)">
       <param name="scene" value="$(arg scene)"/>
       <param name="overrides" type="str" value="$(arg overrides)"/>
+      <param name="preset" type="str" value="$(arg preset)"/>
       <param name="seed" type="int" value="$(arg seed)"/>
       <param name="real_time_factor" type="double" value="$(arg real_time_factor)"/>
       <param name="paused" type="bool" value="$(arg paused)"/>

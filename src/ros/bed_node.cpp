@@ -15,6 +15,7 @@
 #include <rosgraph_msgs/Clock.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "vibrobed/io/presets.hpp"
 #include "vibrobed/io/scene_loader.hpp"
 
 namespace vibrobed {
@@ -84,6 +85,7 @@ NodeOptions read_options(const ros::NodeHandle& pnh) {
   NodeOptions o;
   o.scene_file = param<std::string>(pnh, "scene", "");
   o.overrides = param<std::string>(pnh, "overrides", "");
+  o.preset = param<std::string>(pnh, "preset", "");
   o.seed = param<int>(pnh, "seed", -1);
   o.real_time_factor = param(pnh, "real_time_factor", o.real_time_factor);
   o.paused = param(pnh, "paused", o.paused);
@@ -124,6 +126,14 @@ Scene load_node_scene(const NodeOptions& options) {
     } else {
       scene = Scene{};
       scene.intruder.enabled = true;  // the main experiment inserts an intruder at t0
+    }
+  }
+  // The preset first, so ~overrides can refine it (as --preset then --set on the command line).
+  if (!options.preset.empty()) {
+    try {
+      apply_preset(scene, options.preset);
+    } catch (const SceneError& e) {
+      throw SceneError(std::string("parameter ~preset: ") + e.what());
     }
   }
   std::vector<std::string> assignments;

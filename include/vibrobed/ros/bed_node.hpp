@@ -39,6 +39,7 @@ namespace vibrobed {
 struct NodeOptions {
   std::string scene_file;             ///< ~scene: YAML scene; empty: built-in main experiment
   std::string overrides;              ///< ~overrides: "key=value; key=value" on the scene
+  std::string preset;                 ///< ~preset: accuracy preset (docs/tradeoff.md), "" none
   long seed = -1;                     ///< ~seed: >= 0 replaces the scene's seed
   double real_time_factor = 1.0;      ///< ~real_time_factor: <= 0 as fast as possible
   bool paused = false;                ///< ~paused: start paused
