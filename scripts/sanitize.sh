@@ -3,7 +3,9 @@
 # UndefinedBehaviorSanitizer (Debug, -DVIBROBED_SANITIZE=ON) into ./build-asan and runs the
 # scene-loader tests (io_tests: loader and fuzz) and the engine extremes
 # (core_tests --gtest_filter='Extremes*': extremes, property over random scenes, convergence).
-# Exits non-zero when a test fails or a sanitizer reports an error.
+# Exits non-zero when a test fails or a sanitizer reports an error. Takes about 11 minutes on
+# 2 cores (5 of them building); ExtremesVibration.GammaZeroRestingBedHasABoundedEventRate fails
+# until the engine bug it shows is fixed (docs/tradeoff.md), and takes 4 of the minutes.
 # Usage: scripts/sanitize.sh [extra gtest args for core_tests]
 #   VIBROBED_ASAN_BUILD_DIR (default build-asan), VIBROBED_TEST_TIME_SCALE (default 40: the
 #   extremes' wall-clock safety net is scaled by it, Debug + ASan is 10-40x slower).
@@ -11,8 +13,9 @@ set -eo pipefail
 cd "$(dirname "$0")/.."
 export PATH=/usr/bin:/bin:$PATH
 BUILD=${VIBROBED_ASAN_BUILD_DIR:-build-asan}
+mkdir -p "$BUILD"
 cmake -S . -B "$BUILD" -DVIBROBED_WITH_ROS=OFF -DVIBROBED_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug \
-  > "$BUILD.configure.log" 2>&1 || { cat "$BUILD.configure.log"; exit 1; }
+  > "$BUILD/configure.log" 2>&1 || { cat "$BUILD/configure.log"; exit 1; }
 cmake --build "$BUILD" --target io_tests core_tests -- -j"$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
