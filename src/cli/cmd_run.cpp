@@ -78,7 +78,8 @@ RunSummary run_with_trajectory(const Scene& scene, double duration_s, double sna
     s.completed = false;
     s.error = e.what();
   }
-  fill_from_engine(s, engine, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  fill_from_engine(s, engine,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   inserted_at_s = engine.intruder_index() ? engine.intruder_inserted_at_s() : std::nan("");
   return s;
 }
@@ -95,6 +96,7 @@ void register_run(CLI::App& app) {
     std::string preset;
     std::string trajectory_csv;
     double snapshot_every = 0.2;
+    double check_every = 0.0;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "Run one scene headless and print a summary");
@@ -118,6 +120,10 @@ void register_run(CLI::App& app) {
                   "Seconds between bed snapshots in --trajectory-csv (0: none)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--check-every", opt->check_every,
+                  "Debug: check the invariants (overlaps, floor, ceiling, walls, NaN, energy) "
+                  "every S simulated seconds; exit status 4 when one is violated")
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([opt]() {
     Scene scene = load_scene_file(opt->scene);
     if (opt->seed >= 0) scene.seed = static_cast<std::uint64_t>(opt->seed);
@@ -125,6 +131,52 @@ void register_run(CLI::App& app) {
     apply_overrides(scene, opt->sets);
     const double duration = opt->duration > 0.0 ? opt->duration : scene.duration_s;
     RunSummary s;
+    if (opt->check_every > 0.0) {
+      const auto t0 = std::chrono::steady_clock::now();
+      Engine engine(scene);
+      InvariantReport worst;
+      int checks = 0;
+      const double tol = 1e-9 * scene.granule_diameter_m;
+      bool ok = true;
+      try {
+        for (double t = 0.0; t < duration;) {
+          t = std::min(duration, t + opt->check_every);
+          engine.advance_to(t);
+          const InvariantReport r = engine.check_invariants();
+          ++checks;
+          if (!r.ok(tol) && ok) {
+            ok = false;
+            fmt::print(stderr,
+                       "run: invariant violated at t = {} s: overlap {:.3g} m, below floor {:.3g} "
+                       "m, above ceiling {:.3g} m, outside walls {:.3g} m, non-finite {}\n",
+                       t, r.max_overlap_m, r.max_below_floor_m, r.max_above_ceiling_m,
+                       r.max_outside_walls_m, r.non_finite);
+          }
+          worst.max_overlap_m = std::max(worst.max_overlap_m, r.max_overlap_m);
+          worst.max_below_floor_m = std::max(worst.max_below_floor_m, r.max_below_floor_m);
+          worst.max_above_ceiling_m = std::max(worst.max_above_ceiling_m, r.max_above_ceiling_m);
+          worst.max_outside_walls_m = std::max(worst.max_outside_walls_m, r.max_outside_walls_m);
+          worst.non_finite += r.non_finite;
+        }
+      } catch (const CollapseError& e) {
+        s.completed = false;
+        s.error = e.what();
+      }
+      fill_from_engine(
+          s, engine, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      s.scene_name = scene.name;
+      s.seed = scene.seed;
+      fmt::print(
+          stderr,
+          "run: {} invariant checks: worst overlap {:.3g} m, below floor {:.3g} m, above ceiling "
+          "{:.3g} m, outside walls {:.3g} m, non-finite {} (tolerance {:.3g} m): {}\n",
+          checks, worst.max_overlap_m, worst.max_below_floor_m, worst.max_above_ceiling_m,
+          worst.max_outside_walls_m, worst.non_finite, tol, ok ? "ok" : "VIOLATED");
+      fmt::print("{}\n", opt->json ? to_json(s) : to_text(s));
+      if (!ok) throw CLI::RuntimeError(4);
+      if (!s.completed) throw CLI::RuntimeError(2);
+      return;
+    }
     if (opt->trajectory_csv.empty()) {
       s = run_scene(scene, duration);
     } else {

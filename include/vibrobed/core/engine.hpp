@@ -57,6 +57,20 @@ struct RunStats {
   double energy_inserted_J = 0.0;        ///< energy change from removing a granule / inserting
 };
 
+/// What Engine::check_invariants found at one instant (lengths in m).
+struct InvariantReport {
+  double max_overlap_m = 0.0;        ///< deepest pair overlap (periodic images included)
+  double max_below_floor_m = 0.0;    ///< deepest disk bottom below the floor
+  double max_above_ceiling_m = 0.0;  ///< deepest disk top above the ceiling
+  double max_outside_walls_m = 0.0;  ///< deepest disk edge beyond a side wall
+  std::size_t non_finite = 0;        ///< disks with a NaN or infinite coordinate
+  double energy_balance_error_J = 0.0;
+  bool ok(double tolerance_m) const {
+    return non_finite == 0 && max_overlap_m <= tolerance_m && max_below_floor_m <= tolerance_m &&
+           max_above_ceiling_m <= tolerance_m && max_outside_walls_m <= tolerance_m;
+  }
+};
+
 /// A pending or applied vibration change.
 struct VibrationChange {
   double frequency_hz = 0.0;
@@ -122,6 +136,9 @@ class Engine {
   double potential_energy_J() const;  ///< m g y summed
   /// E(now) - (E(0) + energy from floor - dissipated + inserted): zero up to round-off.
   double energy_balance_error_J() const;
+  /// Checks every disk at time() against every other (O(N^2): a debug and test aid, used by
+  /// `vibrobed run --check-every`): overlaps, floor, ceiling, walls, NaN, energy balance.
+  InvariantReport check_invariants() const;
   /// FNV-1a hash of every disk's state at time(): equal hashes, equal trajectories.
   std::uint64_t state_hash() const;
 
