@@ -37,7 +37,7 @@ struct PresetValues {
   double v_rebound_mps = 0.0;  ///< minimum rebound speed (0: off)
   /// The collapse watchdog: it decides whether a burst of events at the first landing ends
   /// the run or is let through (it never changes a trajectory that completes).
-  double max_events_per_disk_per_ms = 2000;
+  double max_events_per_disk_per_ms = 500;
 };
 
 /// The preset names, in order of decreasing accuracy: accurate, default, fast, realtime.
