@@ -152,11 +152,7 @@ void register_run(CLI::App& app) {
                        t, r.max_overlap_m, r.max_below_floor_m, r.max_above_ceiling_m,
                        r.max_outside_walls_m, r.non_finite);
           }
-          worst.max_overlap_m = std::max(worst.max_overlap_m, r.max_overlap_m);
-          worst.max_below_floor_m = std::max(worst.max_below_floor_m, r.max_below_floor_m);
-          worst.max_above_ceiling_m = std::max(worst.max_above_ceiling_m, r.max_above_ceiling_m);
-          worst.max_outside_walls_m = std::max(worst.max_outside_walls_m, r.max_outside_walls_m);
-          worst.non_finite += r.non_finite;
+          worst.merge(r);
         }
       } catch (const CollapseError& e) {
         s.completed = false;

@@ -82,28 +82,18 @@ struct Options {
 
 // --- settings ---------------------------------------------------------------------------
 
-struct Knobs {
-  CollapseModel collapse = CollapseModel::TC;
-  double v_crit_mps = 1e-6;
-  double tc_s = 1e-5;
-  double floor_tolerance_m = 1e-12;
-  double watchdog = 2000;
-  double v_rebound_mps = 0.0;
-
+// The swept knobs are exactly a preset's (one struct, io/presets.hpp).
+struct Knobs : PresetValues {
+  Knobs() = default;
+  explicit Knobs(const PresetValues& v) : PresetValues(v) {}
   bool same(const Knobs& o) const {
     return collapse == o.collapse && v_crit_mps == o.v_crit_mps &&
            (collapse == CollapseModel::VCrit || tc_s == o.tc_s) &&
-           floor_tolerance_m == o.floor_tolerance_m && watchdog == o.watchdog &&
+           floor_tolerance_m == o.floor_tolerance_m &&
+           max_events_per_disk_per_ms == o.max_events_per_disk_per_ms &&
            v_rebound_mps == o.v_rebound_mps;
   }
-  void apply(Scene& s) const {
-    s.collapse = collapse;
-    s.v_crit_mps = v_crit_mps;
-    s.tc_s = tc_s;
-    s.floor_tolerance_m = floor_tolerance_m;
-    s.max_events_per_disk_per_ms = watchdog;
-    s.v_rebound_mps = v_rebound_mps;
-  }
+  void apply(Scene& s) const { apply_accuracy_knobs(s, *this); }
 };
 
 std::string model_name(CollapseModel m) {
@@ -111,14 +101,7 @@ std::string model_name(CollapseModel m) {
 }
 
 Knobs knobs_of(const Scene& s) {
-  Knobs k;
-  k.collapse = s.collapse;
-  k.v_crit_mps = s.v_crit_mps;
-  k.tc_s = s.tc_s;
-  k.floor_tolerance_m = s.floor_tolerance_m;
-  k.watchdog = s.max_events_per_disk_per_ms;
-  k.v_rebound_mps = s.v_rebound_mps;
-  return k;
+  return Knobs(accuracy_knobs(s));
 }
 
 struct Setting {
@@ -179,7 +162,7 @@ std::vector<Setting> make_settings(const Knobs& ref, const std::string& knob_lis
         k.collapse = CollapseModel::VCrit;
         k.v_crit_mps = 1e-6;
         k.v_rebound_mps = 0.0;
-        k.watchdog = v;
+        k.max_events_per_disk_per_ms = v;
         add("watchdog (vcrit only)", fmt::format("{:g}", v), k);
       }
     } else if (item == "v_rebound") {
@@ -890,8 +873,8 @@ void register_tradeoff(CLI::App& app) {
         const Result& r = results[s];
         os << s << "," << clean(st.knob) << "," << (st.value.empty() ? "-" : clean(st.value)) << ","
            << st.same_as << "," << model_name(st.k.collapse) << "," << num(st.k.v_crit_mps) << ","
-           << num(st.k.tc_s) << "," << num(st.k.floor_tolerance_m) << "," << num(st.k.watchdog)
-           << "," << num(st.k.v_rebound_mps);
+           << num(st.k.tc_s) << "," << num(st.k.floor_tolerance_m) << ","
+           << num(st.k.max_events_per_disk_per_ms) << "," << num(st.k.v_rebound_mps);
         for (const Cost* c : {&r.bed, &r.wave, &r.intr}) {
           os << "," << c->runs << "," << c->stopped << "," << num(c->wall_per_sim) << ","
              << num(c->cpu_per_sim) << "," << num(c->events_per_sim);
@@ -967,7 +950,7 @@ void register_tradeoff(CLI::App& app) {
         "# reference ({}): collapse.model={} v_crit={:g} m/s tc_s={:g} s floor_tolerance={:g} m "
         "watchdog={:g} v_rebound={:g} m/s\n",
         o.reference, model_name(ref.collapse), ref.v_crit_mps, ref.tc_s, ref.floor_tolerance_m,
-        ref.watchdog, ref.v_rebound_mps);
+        ref.max_events_per_disk_per_ms, ref.v_rebound_mps);
     txt += fmt::format(
         "# reference observables: T_bed = {:.4g} +- {:.2g} m^2/s^2, h_cm = {:.3f} +- {:.3f} d0, "
         "lambda = {:.2f} +- {:.2f} d0 ({} seeds), D = {:.4g} +- {:.2g} cm^2/s ({} trials)\n",

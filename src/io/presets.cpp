@@ -56,14 +56,28 @@ PresetValues preset_values(const std::string& name) {
                                name.size() > 64 ? name.substr(0, 64) + "..." : name, names_text()));
 }
 
-void apply_preset(Scene& scene, const std::string& name) {
-  const PresetValues v = preset_values(name);
+PresetValues accuracy_knobs(const Scene& s) {
+  PresetValues v;
+  v.collapse = s.collapse;
+  v.v_crit_mps = s.v_crit_mps;
+  v.tc_s = s.tc_s;
+  v.floor_tolerance_m = s.floor_tolerance_m;
+  v.v_rebound_mps = s.v_rebound_mps;
+  v.max_events_per_disk_per_ms = s.max_events_per_disk_per_ms;
+  return v;
+}
+
+void apply_accuracy_knobs(Scene& scene, const PresetValues& v) {
   scene.collapse = v.collapse;
   scene.v_crit_mps = v.v_crit_mps;
   scene.tc_s = v.tc_s;
   scene.floor_tolerance_m = v.floor_tolerance_m;
   scene.v_rebound_mps = v.v_rebound_mps;
   scene.max_events_per_disk_per_ms = v.max_events_per_disk_per_ms;
+}
+
+void apply_preset(Scene& scene, const std::string& name) {
+  apply_accuracy_knobs(scene, preset_values(name));
 }
 
 std::string describe_preset(const std::string& name) {

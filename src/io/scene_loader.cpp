@@ -15,6 +15,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -388,26 +389,29 @@ std::string parse(const Scalar& v, std::string& out) {
   return "";
 }
 
-std::string parse(const Scalar& v, RestitutionModel& out) {
-  if (v.text == "velocity_dependent") {
-    out = RestitutionModel::VelocityDependent;
-  } else if (v.text == "constant") {
-    out = RestitutionModel::Constant;
-  } else {
-    return "expected velocity_dependent or constant, got " + show(v.text);
+// An enum key: one of a fixed list of names.
+template <typename E>
+std::string parse_enum(const Scalar& v, E& out,
+                       std::initializer_list<std::pair<const char*, E>> names) {
+  std::string allowed;
+  for (const auto& [name, value] : names) {
+    if (v.text == name) {
+      out = value;
+      return "";
+    }
+    allowed += allowed.empty() ? name : std::string(" or ") + name;
   }
-  return "";
+  return "expected " + allowed + ", got " + show(v.text);
+}
+
+std::string parse(const Scalar& v, RestitutionModel& out) {
+  return parse_enum(v, out,
+                    {{"velocity_dependent", RestitutionModel::VelocityDependent},
+                     {"constant", RestitutionModel::Constant}});
 }
 
 std::string parse(const Scalar& v, CollapseModel& out) {
-  if (v.text == "vcrit") {
-    out = CollapseModel::VCrit;
-  } else if (v.text == "tc") {
-    out = CollapseModel::TC;
-  } else {
-    return "expected vcrit or tc, got " + show(v.text);
-  }
-  return "";
+  return parse_enum(v, out, {{"vcrit", CollapseModel::VCrit}, {"tc", CollapseModel::TC}});
 }
 
 /// Sets the field from text; returns the problem, or "" when it was set.

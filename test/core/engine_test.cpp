@@ -119,13 +119,7 @@ void run_gas(const Scene& scene) {
         ++samples;
       }
       if (n % 5000 == 0) {
-        const Geometry g = check_geometry(e);
-        worst.max_overlap_m = std::max(worst.max_overlap_m, g.max_overlap_m);
-        worst.max_floor_penetration_m =
-            std::max(worst.max_floor_penetration_m, g.max_floor_penetration_m);
-        worst.max_ceiling_penetration_m =
-            std::max(worst.max_ceiling_penetration_m, g.max_ceiling_penetration_m);
-        worst.finite = worst.finite && g.finite;
+        worst.merge(check_geometry(e));
         for (const DiskState& d : e.snapshot())
           max_spin = std::max(max_spin, std::abs(d.omega_radps));
       }
@@ -215,13 +209,7 @@ TEST_P(MainScene, TwoSecondsWithoutOverlapsAndWithExactEnergyBookkeeping) {
   constexpr int kSamples = 250;
   for (int k = 1; k <= kSamples; ++k) {
     ASSERT_NO_THROW(e.advance_to(2.0 * k / kSamples)) << "t = " << e.time();
-    const Geometry g = check_geometry(e);
-    worst.max_overlap_m = std::max(worst.max_overlap_m, g.max_overlap_m);
-    worst.max_floor_penetration_m =
-        std::max(worst.max_floor_penetration_m, g.max_floor_penetration_m);
-    worst.max_ceiling_penetration_m =
-        std::max(worst.max_ceiling_penetration_m, g.max_ceiling_penetration_m);
-    worst.finite = worst.finite && g.finite;
+    worst.merge(check_geometry(e));
     max_kinetic = std::max(max_kinetic, e.kinetic_energy_J());
     max_balance_error = std::max(max_balance_error, std::abs(e.energy_balance_error_J()));
   }

@@ -51,6 +51,14 @@ struct Geometry {
   double max_ceiling_penetration_m = 0.0;
   double max_wall_penetration_m = 0.0;  ///< side walls (aperiodic boxes only)
   bool finite = true;
+  /// Keeps the worst of this and `g`.
+  void merge(const Geometry& g) {
+    max_overlap_m = std::max(max_overlap_m, g.max_overlap_m);
+    max_floor_penetration_m = std::max(max_floor_penetration_m, g.max_floor_penetration_m);
+    max_ceiling_penetration_m = std::max(max_ceiling_penetration_m, g.max_ceiling_penetration_m);
+    max_wall_penetration_m = std::max(max_wall_penetration_m, g.max_wall_penetration_m);
+    finite = finite && g.finite;
+  }
 };
 
 /// Checks every pair (minimum periodic image in x) and every disk against the boundaries.

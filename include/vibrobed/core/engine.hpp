@@ -8,6 +8,7 @@
 // kept apart. See DESIGN.md section 3 and docs/engine.md.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -65,6 +66,15 @@ struct InvariantReport {
   double max_outside_walls_m = 0.0;  ///< deepest disk edge beyond a side wall
   std::size_t non_finite = 0;        ///< disks with a NaN or infinite coordinate
   double energy_balance_error_J = 0.0;
+  /// Keeps the worst of this and `r`.
+  void merge(const InvariantReport& r) {
+    max_overlap_m = std::max(max_overlap_m, r.max_overlap_m);
+    max_below_floor_m = std::max(max_below_floor_m, r.max_below_floor_m);
+    max_above_ceiling_m = std::max(max_above_ceiling_m, r.max_above_ceiling_m);
+    max_outside_walls_m = std::max(max_outside_walls_m, r.max_outside_walls_m);
+    non_finite += r.non_finite;
+    energy_balance_error_J = r.energy_balance_error_J;
+  }
   bool ok(double tolerance_m) const {
     return non_finite == 0 && max_overlap_m <= tolerance_m && max_below_floor_m <= tolerance_m &&
            max_above_ceiling_m <= tolerance_m && max_outside_walls_m <= tolerance_m;

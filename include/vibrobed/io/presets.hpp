@@ -40,6 +40,10 @@ struct PresetValues {
   double max_events_per_disk_per_ms = 500;
 };
 
+/// The accuracy knobs of a scene, and setting them on one (the only places that list them).
+PresetValues accuracy_knobs(const Scene& scene);
+void apply_accuracy_knobs(Scene& scene, const PresetValues& knobs);
+
 /// The preset names, in order of decreasing accuracy: accurate, default, fast, realtime.
 std::vector<std::string> preset_names();
 
