@@ -50,6 +50,19 @@ constexpr std::int8_t kLeft = 0, kRight = 1, kDown = 2, kUp = 3;
 
 Engine::Engine(const Scene& scene) : scene_(scene) {
   validate(scene_);
+  init_common();
+  build_lattice();
+  finish_setup();
+}
+
+Engine::Engine(const Scene& scene, const std::vector<DiskState>& initial) : scene_(scene) {
+  validate(scene_);
+  init_common();
+  load_states(initial);
+  finish_setup();
+}
+
+void Engine::init_common() {
   width_ = scene_.width_m();
   ceiling_ = scene_.ceiling_m();
   g_ = scene_.gravity_mps2;
@@ -70,8 +83,9 @@ Engine::Engine(const Scene& scene) : scene_(scene) {
                (tangential(scene_.intruder_granule) || tangential(scene_.intruder_wall)));
   // Without anything else to do, re-predict at least once per floor period (and per 10 ms).
   horizon_s_ = scene_.frequency_hz > 0.0 ? std::min(0.01, 0.25 / scene_.frequency_hz) : 0.01;
+}
 
-  build_lattice();
+void Engine::finish_setup() {
   calendar_.reset(disks_.size());
   setup_grid();
   window_limit_ = static_cast<std::uint64_t>(scene_.max_events_per_disk_per_ms *
@@ -84,6 +98,51 @@ Engine::Engine(const Scene& scene) : scene_(scene) {
                                          scene_.intruder.height_d0, scene_.intruder.insert_time_s);
     if (!r.accepted) throw SceneError("intruder: " + r.message);
   }
+}
+
+void Engine::load_states(const std::vector<DiskState>& initial) {
+  const double w = scene_.width_m(), h = scene_.ceiling_m(), a_floor = floor_.amplitude_m;
+  auto fail = [](std::size_t k, const std::string& why) {
+    throw SceneError("initial_states", "initial disk " + std::to_string(k) + ": " + why);
+  };
+  disks_.resize(initial.size());
+  for (std::size_t k = 0; k < initial.size(); ++k) {
+    const DiskState& s = initial[k];
+    if (!s.position_m.allFinite() || !s.velocity_mps.allFinite() || !std::isfinite(s.omega_radps) ||
+        !std::isfinite(s.theta_rad))
+      fail(k, "position, velocity and spin must be finite");
+    if (!(s.radius_m > 0.0 && s.mass_kg > 0.0 && s.inertia_kgm2 > 0.0 &&
+          std::isfinite(s.radius_m) && std::isfinite(s.mass_kg) && std::isfinite(s.inertia_kgm2)))
+      fail(k, "radius, mass and inertia must be finite numbers > 0");
+    const double x = s.position_m.x(), y = s.position_m.y(), a = s.radius_m;
+    if (scene_.periodic_x ? !(x >= 0.0 && x < w) : !(x - a >= 0.0 && x + a <= w))
+      fail(k, scene_.periodic_x ? "x must be in [0, W)" : "disk must lie between the side walls");
+    if (!(y - a > a_floor && y + a < h))
+      fail(k, "disk must lie above the floor's highest point A and below the ceiling");
+    Disk& d = disks_[k];
+    d.r = s.position_m;
+    d.v = s.velocity_mps;
+    d.theta = s.theta_rad;
+    d.omega = s.omega_radps;
+    d.radius = a;
+    d.mass = s.mass_kg;
+    d.inertia = s.inertia_kgm2;
+    d.inv_mass = 1.0 / d.mass;
+    d.inv_inertia = 1.0 / d.inertia;
+    d.intruder = s.intruder;
+    if (s.intruder && !intruder_) {
+      intruder_ = k;
+      intruder_inserted_at_ = 0.0;
+    }
+  }
+  for (std::size_t i = 0; i < disks_.size(); ++i)
+    for (std::size_t j = i + 1; j < disks_.size(); ++j)
+      for (double shift : {-w, 0.0, w}) {
+        if (!scene_.periodic_x && shift != 0.0) continue;
+        const Vec2 dr(disks_[j].r.x() + shift - disks_[i].r.x(), disks_[j].r.y() - disks_[i].r.y());
+        if (dr.norm() < disks_[i].radius + disks_[j].radius)
+          fail(j, "overlaps disk " + std::to_string(i));
+      }
 }
 
 void Engine::build_lattice() {
@@ -405,7 +464,7 @@ void Engine::watchdog() {
   throw CollapseError(msg.str());
 }
 
-void Engine::collide_pair(std::uint32_t i, std::uint32_t j) {
+void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   advance(i);
   advance(j);
   Disk& a = disks_[i];
@@ -430,6 +489,13 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j) {
   const bool tc = scene_.collapse == CollapseModel::TC &&
                   (now_ - a.last_collision < scene_.tc_s || now_ - b.last_collision < scene_.tc_s);
   const CollisionOutcome out = resolve_collision(ba, bb, n, pair_law(a, b), tc);
+  if (rec) {
+    rec->gap_m = dr.norm() - sigma;
+    rec->normal = n;
+    rec->law = pair_law(a, b);
+    rec->forced_elastic = tc;
+    rec->outcome = out;
+  }
   if (out.approaching) {
     a.v = ba.velocity_mps;
     b.v = bb.velocity_mps;
@@ -450,13 +516,27 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j) {
 }
 
 void Engine::collide_boundary(std::uint32_t i, const Vec2& n, double boundary_vy,
-                              const ContactLaw& law) {
+                              const ContactLaw& law, EventRecord* rec) {
   advance(i);
   Disk& a = disks_[i];
   CollisionBody ba{a.v, a.omega, a.radius, a.inv_mass, a.inv_inertia};
   CollisionBody wall{Vec2(0.0, boundary_vy), 0.0, 0.0, 0.0, 0.0};
   const bool tc = scene_.collapse == CollapseModel::TC && now_ - a.last_collision < scene_.tc_s;
   const CollisionOutcome out = resolve_collision(ba, wall, n, law, tc);
+  if (rec) {
+    rec->normal = n;
+    rec->boundary_vy_mps = boundary_vy;
+    rec->law = law;
+    rec->forced_elastic = tc;
+    rec->outcome = out;
+    if (n.y() < 0.0) {
+      rec->gap_m = a.r.y() - a.radius - floor_.y(now_);
+    } else if (n.y() > 0.0) {
+      rec->gap_m = ceiling_ - a.r.y() - a.radius;
+    } else {
+      rec->gap_m = n.x() < 0.0 ? a.r.x() - a.radius : width_ - a.r.x() - a.radius;
+    }
+  }
   if (out.approaching) {
     a.v = ba.velocity_mps;
     if (rotation_) a.omega = ba.omega_radps;
@@ -497,17 +577,44 @@ void Engine::lift_off_floor(std::uint32_t i, double floor_vy) {
 void Engine::process_disk_event(std::uint32_t i) {
   Disk& d = disks_[i];
   now_ = std::max(now_, d.ev_time);
+  EventRecord* rec = nullptr;
+  if (observer_) {  // only then is the record filled (it costs ~0.4 kB of copies)
+    rec = &record_;
+    *rec = EventRecord{};
+    rec->type = d.ev_type == EventType::None ? EventType::Recheck : d.ev_type;
+    rec->time_s = now_;
+    rec->i = i;
+    rec->before_i = disk(i);
+    if (d.ev_type == EventType::Pair) {
+      const std::uint32_t j = static_cast<std::uint32_t>(d.ev_partner);
+      rec->j = d.ev_partner;
+      rec->partner_counter_predicted = d.ev_partner_counter;
+      rec->partner_counter_now = disks_[j].counter;
+      rec->before_j = disk(j);
+    }
+  }
+  if (!process_disk_event_body(i, rec)) return;  // stale: re-predicted only
+  if (rec) {
+    rec->after_i = disk(i);
+    if (rec->j >= 0) rec->after_j = disk(static_cast<std::uint32_t>(rec->j));
+    observer_(*rec);
+  }
+  watchdog();
+}
+
+bool Engine::process_disk_event_body(std::uint32_t i, EventRecord* rec) {
+  Disk& d = disks_[i];
   switch (d.ev_type) {
     case EventType::Pair: {
       const std::uint32_t j = static_cast<std::uint32_t>(d.ev_partner);
       if (disks_[j].counter != d.ev_partner_counter) {  // partner moved on: re-predict only
         ++stats_.events.stale;
         predict(i);
-        return;
+        return false;
       }
       if (d.ev_repair) ++stats_.overlap_repairs;
       count_event(EventType::Pair);
-      collide_pair(i, j);
+      collide_pair(i, j, rec);
       predict(i);
       predict(j);
       break;
@@ -516,19 +623,19 @@ void Engine::process_disk_event(std::uint32_t i) {
       if (d.ev_repair) ++stats_.below_floor_repairs;
       count_event(EventType::Floor);
       const double vf = floor_.vy(now_);
-      collide_boundary(i, Vec2(0.0, -1.0), vf, wall_law(d));
+      collide_boundary(i, Vec2(0.0, -1.0), vf, wall_law(d), rec);
       lift_off_floor(i, vf);
       predict(i);
       break;
     }
     case EventType::Ceiling:
       count_event(EventType::Ceiling);
-      collide_boundary(i, Vec2(0.0, 1.0), 0.0, wall_law(d));
+      collide_boundary(i, Vec2(0.0, 1.0), 0.0, wall_law(d), rec);
       predict(i);
       break;
     case EventType::Wall:
       count_event(EventType::Wall);
-      collide_boundary(i, Vec2(d.ev_aux == kLeft ? -1.0 : 1.0, 0.0), 0.0, wall_law(d));
+      collide_boundary(i, Vec2(d.ev_aux == kLeft ? -1.0 : 1.0, 0.0), 0.0, wall_law(d), rec);
       predict(i);
       break;
     case EventType::CellCrossing: {
@@ -570,7 +677,7 @@ void Engine::process_disk_event(std::uint32_t i) {
       predict(i);
       break;
   }
-  watchdog();
+  return true;
 }
 
 bool Engine::step(double max_time_s) {

@@ -638,3 +638,52 @@ TEST(EngineWatchdog, ZenoCascadeThrowsInsteadOfHanging) {
 
 }  // namespace
 }  // namespace vibrobed
+
+// The explicit-state constructor and the event observer (APIs for physics tests).
+TEST(EngineExplicitStates, HeadOnPairCollidesAtContactAndObserverSeesIt) {
+  vibrobed::Scene s;
+  s.gamma = 0.0;
+  s.gravity_mps2 = 0.0;
+  s.periodic_x = false;
+  s.width_d0 = 20;
+  s.granule_granule = {0.0, -1.0, 0.0};  // e = 1, frictionless
+  s.restitution = vibrobed::RestitutionModel::Constant;
+  const double d0 = s.granule_diameter_m, m = s.granule_mass_kg;
+  vibrobed::DiskState a, b;
+  for (auto* d : {&a, &b}) {
+    d->radius_m = 0.5 * d0;
+    d->mass_kg = m;
+    d->inertia_kgm2 = 0.5 * m * 0.25 * d0 * d0;
+  }
+  a.position_m = {5 * d0, 10 * d0};
+  b.position_m = {8 * d0, 10 * d0};
+  a.velocity_mps = {0.1, 0.0};
+  b.velocity_mps = {-0.1, 0.0};
+  vibrobed::Engine e(s, {a, b});
+  std::vector<vibrobed::EventRecord> pairs;
+  e.set_event_observer([&](const vibrobed::EventRecord& r) {
+    if (r.type == vibrobed::EventType::Pair) pairs.push_back(r);
+  });
+  e.advance_to(0.02);  // contact after (3 d0 - d0) / 0.2 m/s = 15 ms
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_NEAR(pairs[0].time_s, 2 * d0 / 0.2, 1e-12);
+  EXPECT_NEAR(pairs[0].gap_m, 0.0, 1e-12);
+  EXPECT_EQ(pairs[0].partner_counter_predicted, pairs[0].partner_counter_now);
+  EXPECT_NEAR(pairs[0].after_i.velocity_mps.x(), -0.1, 1e-12);
+  EXPECT_NEAR(e.disk(1).velocity_mps.x(), 0.1, 1e-12);
+}
+
+TEST(EngineExplicitStates, RefusesOverlapAndOutOfBox) {
+  vibrobed::Scene s;
+  const double d0 = s.granule_diameter_m, m = s.granule_mass_kg;
+  vibrobed::DiskState a;
+  a.radius_m = 0.5 * d0;
+  a.mass_kg = m;
+  a.inertia_kgm2 = 0.5 * m * 0.25 * d0 * d0;
+  a.position_m = {5 * d0, 10 * d0};
+  vibrobed::DiskState b = a;
+  b.position_m.x() += 0.5 * d0;
+  EXPECT_THROW(vibrobed::Engine(s, {a, b}), vibrobed::SceneError);
+  b.position_m = {5 * d0, 0.0};  // below the floor's top
+  EXPECT_THROW(vibrobed::Engine(s, {a, b}), vibrobed::SceneError);
+}

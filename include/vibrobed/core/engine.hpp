@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -81,6 +82,27 @@ struct InvariantReport {
   }
 };
 
+/// One processed event as an observer sees it (tests and diagnostics; see
+/// Engine::set_event_observer). States are taken just before and just after the event.
+struct EventRecord {
+  EventType type = EventType::None;
+  double time_s = 0.0;
+  std::uint32_t i = 0;  ///< the disk whose event it is
+  std::int32_t j = -1;  ///< pair partner, or -1
+  /// Pair: the partner's collision counter when the event was predicted and when processed
+  /// (equal for a valid event: a stale event is never processed as a collision).
+  std::uint32_t partner_counter_predicted = 0, partner_counter_now = 0;
+  /// Contact gap at the event [m]: pair |r_ij| - sigma_ij (nearest periodic image); floor
+  /// y - a - y_f; ceiling H - y - a; wall distance of the disk's edge from the wall.
+  double gap_m = 0.0;
+  Vec2 normal{0.0, 0.0};         ///< contact normal used (from i towards j / the boundary)
+  double boundary_vy_mps = 0.0;  ///< boundary velocity (the floor's at a floor event)
+  ContactLaw law;                ///< the contact law applied (pair and boundary events)
+  bool forced_elastic = false;   ///< TC model made it elastic
+  CollisionOutcome outcome;      ///< what the collision law did (pair and boundary events)
+  DiskState before_i, after_i, before_j, after_j;
+};
+
 /// A pending or applied vibration change.
 struct VibrationChange {
   double frequency_hz = 0.0;
@@ -99,6 +121,13 @@ class Engine {
  public:
   /// Validates the scene (throws SceneError) and builds the initial lattice from scene.seed.
   explicit Engine(const Scene& scene);
+  /// Starts from explicit disk states instead of the lattice (tests, replays, hand-made
+  /// scenes): scene.num_granules is ignored; the disks' count, positions (x in [0, W) for
+  /// periodic boxes), velocities, spins, radii, masses and inertias are taken as given, and
+  /// `intruder` marks disks that use the intruder contact laws. Throws SceneError when a disk
+  /// is not finite, has no positive radius/mass/inertia, lies outside the box, below the
+  /// floor's highest point or above the ceiling, or overlaps another.
+  Engine(const Scene& scene, const std::vector<DiskState>& initial);
 
   /// Processes every event up to t_s (>= time()), then sets time() = t_s.
   /// Throws CollapseError when the watchdog trips; the engine is then unusable.
@@ -141,6 +170,12 @@ class Engine {
   double intruder_inserted_at_s() const { return intruder_inserted_at_; }
   bool intruder_pending() const { return pending_intruder_.has_value(); }
 
+  /// Calls `observer` after every processed disk event (never for stale calendar entries).
+  /// Costs one branch per event when unset. Pass {} to remove it.
+  void set_event_observer(std::function<void(const EventRecord&)> observer) {
+    observer_ = std::move(observer);
+  }
+
   const RunStats& stats() const { return stats_; }
   double kinetic_energy_J() const;
   double potential_energy_J() const;  ///< m g y summed
@@ -172,7 +207,10 @@ class Engine {
     bool ev_repair = false;
   };
 
+  void init_common();
   void build_lattice();
+  void load_states(const std::vector<DiskState>& initial);
+  void finish_setup();
   void setup_grid();
   void place_in_grid(std::uint32_t i);
   void advance(std::uint32_t i);
@@ -187,9 +225,10 @@ class Engine {
   void consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& ri, const Vec2& vi,
                      double shift_x, Disk& di);
   void process_disk_event(std::uint32_t i);
-  void collide_pair(std::uint32_t i, std::uint32_t j);
+  bool process_disk_event_body(std::uint32_t i, EventRecord* rec);  // false: stale
+  void collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec);
   void collide_boundary(std::uint32_t i, const Vec2& normal, double boundary_vy,
-                        const ContactLaw& law);
+                        const ContactLaw& law, EventRecord* rec);
   void lift_off_floor(std::uint32_t i, double floor_vy);
   void apply_vibration();
   void try_insert_intruder();
@@ -224,6 +263,8 @@ class Engine {
   double intruder_inserted_at_ = -1.0;
 
   RunStats stats_;
+  std::function<void(const EventRecord&)> observer_;
+  EventRecord record_;  // reused by process_disk_event while an observer is set
   double energy0_J_ = 0.0;
   // watchdog window
   double window_start_s_ = 0.0;
