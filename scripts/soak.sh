@@ -1,0 +1,193 @@
+#!/bin/bash
+# Node soak (docs/ros.md, "Soak"): runs vibrobed_node at real_time_factor 0 (as fast as it can)
+# for DURATION_S wall seconds with rosbag record and a subscriber (test/ros/nodes/soak_monitor),
+# then pauses it and checks:
+#   - memory: the node's RSS, sampled every INTERVAL_S wall seconds, stays flat after the
+#     warm-up (first 20 % of the run): the fitted growth over the rest is below 1 MiB;
+#   - samples: the bag and the subscriber hold exactly floor(rate x T) messages of
+#     ~intruder/state and ~bed_state, stamped k / rate (k = 1, 2, ...), T = the final /clock;
+#   - /clock never goes backwards (subscriber).
+# Usage: scripts/soak.sh DURATION_S [OUT_DIR]
+#   OUT_DIR (default build-release/soak): summary.txt, rss.csv, monitor.txt, bag_info.txt.
+#   The bag is deleted afterwards unless KEEP_BAG=1.
+#   Environment: SCENE (config/main_experiment.yaml), INTERVAL_S (DURATION_S / 120, at least 1),
+#   NODE_NICE (5: the node runs below the recorder and the subscriber, see docs/ros.md),
+#   VIBROBED_BUILD_DIR (build-release).
+# Exit: 0 every check passed, 1 a check failed, 2 bad usage or the setup failed.
+set -eo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+export PATH=/usr/bin:/bin:$PATH  # Debian's python3 for the ROS tools
+
+usage() {
+  echo "usage: scripts/soak.sh DURATION_S [OUT_DIR]  (DURATION_S: wall seconds, a number > 0)" >&2
+  exit 2
+}
+[ $# -ge 1 ] && [ $# -le 2 ] || usage
+DURATION_S=$1
+python3 -c "import math,sys; v=float(sys.argv[1]); sys.exit(0 if math.isfinite(v) and v > 0 else 1)" \
+  "$DURATION_S" 2>/dev/null || {
+  echo "soak.sh: DURATION_S must be a finite number of seconds > 0, got '$DURATION_S'" >&2
+  exit 2
+}
+BUILD=${VIBROBED_BUILD_DIR:-build-release}
+OUT=${2:-$BUILD/soak}
+SCENE=${SCENE:-$ROOT/config/main_experiment.yaml}
+INTERVAL_S=${INTERVAL_S:-$(python3 -c "print(max(1.0, $DURATION_S / 120))")}
+NODE_NICE=${NODE_NICE:-5}
+INTRUDER_RATE_HZ=100
+BED_STATE_RATE_HZ=30
+CLOCK_RATE_HZ=1000
+
+[ -f "$BUILD/devel/setup.bash" ] || { echo "soak.sh: no $BUILD/devel: run scripts/build.sh" >&2; exit 2; }
+# (re-configure first: soak_monitor comes from a glob of test/ros/nodes/*.cpp)
+{ cmake "$BUILD" > /dev/null && cmake --build "$BUILD" --target vibrobed_node soak_monitor -- -j2 > /dev/null; } ||
+  { echo "soak.sh: building vibrobed_node and soak_monitor failed" >&2; exit 2; }
+# shellcheck disable=SC1091
+source "$BUILD/devel/setup.bash"
+mkdir -p "$OUT"
+OUT=$(cd "$OUT" && pwd)
+rm -f "$OUT"/soak.bag "$OUT"/soak.bag.active "$OUT"/summary.txt "$OUT"/monitor.txt
+export ROS_HOME=$OUT/ros_home
+mkdir -p "$ROS_HOME"
+PORT=$((20000 + RANDOM % 20000))
+export ROS_MASTER_URI=http://localhost:$PORT
+
+PIDS=()
+cleanup() {
+  for pid in "${PIDS[@]}"; do kill -INT "$pid" 2>/dev/null || true; done
+  for _ in $(seq 50); do
+    alive=0
+    for pid in "${PIDS[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    [ $alive = 1 ] || return 0
+    sleep 0.1
+  done
+  for pid in "${PIDS[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap cleanup EXIT
+
+rosmaster --core -p "$PORT" > "$OUT/master.log" 2>&1 &
+PIDS+=($!)
+for _ in $(seq 50); do rosparam set /use_sim_time true 2> /dev/null && break; sleep 0.2; done
+rosparam get /use_sim_time > /dev/null || { echo "soak.sh: the master did not start" >&2; exit 2; }
+
+NODE=/vibrobed
+/usr/lib/rosbag/record __name:=record --tcpnodelay -O "$OUT/soak.bag" \
+  $NODE/intruder/state $NODE/bed_state $NODE/performance $NODE/run_info > "$OUT/record.log" 2>&1 &
+RECORD_PID=$!
+PIDS+=("$RECORD_PID")
+# The node waits for subscribers to /clock, ~intruder/state, ~bed_state and ~performance, so
+# neither the bag nor the subscriber misses the first samples.
+nice -n "$NODE_NICE" "$BUILD/devel/lib/vibrobed/vibrobed_node" __name:=vibrobed \
+  _scene:="$SCENE" _real_time_factor:=0 _wait_for_subscribers:=true \
+  _intruder_rate_hz:=$INTRUDER_RATE_HZ _bed_state_rate_hz:=$BED_STATE_RATE_HZ \
+  _clock_rate_hz:=$CLOCK_RATE_HZ > "$OUT/node.log" 2>&1 &
+NODE_PID=$!
+PIDS+=("$NODE_PID")
+"$BUILD/devel/lib/vibrobed/soak_monitor" _node:=$NODE _node_pid:=$NODE_PID \
+  _recorder_pid:=$RECORD_PID _intruder_rate_hz:=$INTRUDER_RATE_HZ \
+  _bed_state_rate_hz:=$BED_STATE_RATE_HZ _interval_s:="$INTERVAL_S" _csv:="$OUT/rss.csv" \
+  _summary:="$OUT/monitor.txt" > "$OUT/monitor.log" 2>&1 &
+MONITOR_PID=$!
+PIDS+=("$MONITOR_PID")
+
+echo "soak.sh: $DURATION_S s wall at real_time_factor 0, scene $SCENE, results in $OUT"
+START=$(date +%s.%N)
+END=$(python3 -c "print($START + $DURATION_S)")
+while python3 -c "import sys,time; sys.exit(0 if time.time() < $END else 1)"; do
+  for pid in $NODE_PID $RECORD_PID $MONITOR_PID; do
+    kill -0 "$pid" 2> /dev/null || {
+      echo "soak.sh: process $pid ended early (see $OUT/*.log)" >&2
+      exit 1
+    }
+  done
+  sleep 1
+done
+
+# Pause: sim time stops at a slice end, after that slice's samples went out; the paused clock
+# is republished (unchanged) at 10 Hz, so the subscriber's last /clock is the final sim time.
+rosservice call $NODE/pause_physics > /dev/null
+sleep 3
+kill -INT "$MONITOR_PID"; wait "$MONITOR_PID" || true
+kill -INT "$RECORD_PID"; wait "$RECORD_PID" || true  # closes and indexes the bag
+kill -INT "$NODE_PID"
+NODE_RC=0
+wait "$NODE_PID" || NODE_RC=$?
+trap - EXIT
+cleanup
+
+rosbag info "$OUT/soak.bag" > "$OUT/bag_info.txt" 2>&1 || true
+RC=0
+python3 - "$OUT" "$DURATION_S" "$INTRUDER_RATE_HZ" "$BED_STATE_RATE_HZ" "$NODE_RC" "$SCENE" "$CLOCK_RATE_HZ" <<'EOF' || RC=$?
+import math, os, struct, sys
+import numpy as np
+import rosbag
+
+out, duration_s, node_rc, scene = sys.argv[1], float(sys.argv[2]), int(sys.argv[5]), sys.argv[6]
+clock_rate_hz = float(sys.argv[7])
+rates = {"/vibrobed/intruder/state": float(sys.argv[3]), "/vibrobed/bed_state": float(sys.argv[4])}
+mon = dict(line.strip().split("=", 1) for line in open(os.path.join(out, "monitor.txt")) if "=" in line)
+final_clock_s = float(mon["last_clock_s"])
+lines, failures = [], []
+
+def check(ok, text):
+    lines.append(("PASS " if ok else "FAIL ") + text)
+    if not ok:
+        failures.append(text)
+
+lines.append("scene %s, %.0f s wall at real_time_factor 0, final /clock %.3f s (%.2f x real time)"
+             % (os.path.basename(scene), duration_s, final_clock_s, final_clock_s / duration_s))
+check(node_rc == 0, "node exit code %d after SIGINT" % node_rc)
+check(int(mon["clock_backwards"]) == 0,
+      "/clock: %s ticks received, %s steps backwards" % (mon["clock_ticks"], mon["clock_backwards"]))
+lines.append("INFO /clock: %s ticks received of floor(%g Hz x T) = %d published while running "
+             "(plus the paused republishing at 10 Hz wall)"
+             % (mon["clock_ticks"], clock_rate_hz, math.floor(clock_rate_hz * final_clock_s + 1e-6)))
+
+# Samples: the subscriber and the bag, each stamped k / rate, k = 1 .. floor(rate T).
+live = {"/vibrobed/intruder/state": ("intruder_states", "intruder_off_grid"),
+        "/vibrobed/bed_state": ("bed_states", "bed_off_grid")}
+bag = rosbag.Bag(os.path.join(out, "soak.bag"))
+for topic, rate in rates.items():
+    expected = math.floor(rate * final_clock_s + 1e-6)
+    count, off_grid = int(mon[live[topic][0]]), int(mon[live[topic][1]])
+    check(count == expected and off_grid == 0,
+          "subscriber %s: %d messages, expected floor(%g Hz x %.3f s) = %d, %d off the k/rate grid"
+          % (topic, count, rate, final_clock_s, expected, off_grid))
+    k, bad = 0, 0
+    for _, raw, _ in bag.read_messages(topics=[topic], raw=True):
+        k += 1
+        _, secs, nsecs = struct.unpack_from("<III", raw[1])  # Header: seq, stamp
+        if abs(secs + 1e-9 * nsecs - k / rate) > 1e-6:
+            bad += 1
+    check(k == expected and bad == 0,
+          "bag %s: %d messages, expected %d, %d not stamped k/rate" % (topic, k, expected, bad))
+bag.close()
+
+# Memory: RSS after the warm-up (first 20 % of the run), linear fit.
+data = np.genfromtxt(os.path.join(out, "rss.csv"), delimiter=",", names=True)
+data = data[data["node_rss_kib"] > 0]
+steady = data[(data["wall_s"] >= 0.2 * duration_s) & (data["wall_s"] <= duration_s)]  # running
+for who in ("node", "recorder"):
+    rss = steady[who + "_rss_kib"]
+    if len(rss) < 3:
+        check(who != "node", "%s RSS: only %d samples after the warm-up" % (who, len(rss)))
+        continue
+    slope_kib_per_s = np.polyfit(steady["wall_s"], rss, 1)[0]
+    growth_kib = slope_kib_per_s * (steady["wall_s"][-1] - steady["wall_s"][0])
+    text = ("%s RSS: %d samples from %.0f s to %.0f s wall, %.0f -> %.0f KiB (min %.0f, max %.0f), "
+            "fitted slope %.1f KiB/h, fitted growth %.1f KiB"
+            % (who, len(rss), steady["wall_s"][0], steady["wall_s"][-1], rss[0], rss[-1], rss.min(),
+               rss.max(), slope_kib_per_s * 3600, growth_kib))
+    if who == "node":
+        check(growth_kib < 1024, text + " (limit 1024 KiB)")
+    else:
+        lines.append("INFO " + text)
+
+open(os.path.join(out, "summary.txt"), "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+sys.exit(1 if failures else 0)
+EOF
+[ "${KEEP_BAG:-0}" = 1 ] || rm -f "$OUT/soak.bag"
+exit $RC
