@@ -35,6 +35,9 @@
   <!-- the whole launch ends when the node ends (set false inside rostests) -->
   <arg name="required" default="true"/>
   <arg name="node_name" default="vibrobed"/>
+  <!-- a rosconsole (log4j properties) file for the node, passed as ROSCONSOLE_CONFIG_FILE,
+       e.g. $(find vibrobed)/config/rosconsole_quiet.config; "" = the environment's -->
+  <arg name="rosconsole_config" default="$(optenv ROSCONSOLE_CONFIG_FILE)"/>
   <!-- extra rviz command-line options (scripts/rviz_screenshot.sh passes the fullscreen one) -->
   <arg name="rviz_args" default=""/>
 
@@ -43,6 +46,8 @@
   <group unless="$(arg replay)">
     <node name="$(arg node_name)" pkg="vibrobed" type="vibrobed_node" output="screen"
           required="$(arg required)">
+      <env if="$(eval rosconsole_config != '')" name="ROSCONSOLE_CONFIG_FILE"
+           value="$(arg rosconsole_config)"/>
       <param name="scene" value="$(arg scene)"/>
       <param name="overrides" type="str" value="$(arg overrides)"/>
       <param name="preset" type="str" value="$(arg preset)"/>
@@ -64,6 +69,8 @@
 
   <group if="$(arg replay)">
     <node name="$(arg node_name)" pkg="vibrobed" type="vibrobed_node" output="screen">
+      <env if="$(eval rosconsole_config != '')" name="ROSCONSOLE_CONFIG_FILE"
+           value="$(arg rosconsole_config)"/>
       <param name="replay" type="bool" value="true"/>
       <param name="marker_rate_hz" type="double" value="$(arg marker_rate_hz)"/>
     </node>
