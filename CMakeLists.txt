@@ -155,6 +155,11 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   endforeach()
 
+  # The node soak, 40 s wall (scripts/soak.sh; the one-hour result is in docs/ros.md).
+  add_test(NAME ros_soak_40s COMMAND env VIBROBED_BUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} SOAK_NO_BUILD=1
+           bash scripts/soak.sh 40 ${CMAKE_CURRENT_BINARY_DIR}/soak_test WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(ros_soak_40s PROPERTIES TIMEOUT 120)
+
   file(GLOB ros_tests CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ros_tests})
     add_rostest(${t} DEPENDENCIES vibrobed_node vibrobed)

@@ -9,10 +9,12 @@
 #   - /clock never goes backwards (subscriber).
 # Usage: scripts/soak.sh DURATION_S [OUT_DIR]
 #   OUT_DIR (default build-release/soak): summary.txt, rss.csv, monitor.txt, bag_info.txt.
-#   The bag is deleted afterwards unless KEEP_BAG=1.
+#   The bag is deleted afterwards unless KEEP_BAG=1 or a check failed.
 #   Environment: SCENE (config/main_experiment.yaml), INTERVAL_S (DURATION_S / 120, at least 1),
-#   NODE_NICE (5: the node runs below the recorder and the subscriber, see docs/ros.md),
-#   VIBROBED_BUILD_DIR (build-release).
+#   NODE_NICE (10: the node, the one CPU-heavy process, runs below the recorder and the
+#   subscriber; start the script itself WITHOUT nice, or the consumers starve, see docs/ros.md),
+#   VIBROBED_BUILD_DIR (build-release), SOAK_NO_BUILD=1 (do not build vibrobed_node and
+#   soak_monitor first).
 # Exit: 0 every check passed, 1 a check failed, 2 bad usage or the setup failed.
 set -eo pipefail
 cd "$(dirname "$0")/.."
@@ -34,15 +36,20 @@ BUILD=${VIBROBED_BUILD_DIR:-build-release}
 OUT=${2:-$BUILD/soak}
 SCENE=${SCENE:-$ROOT/config/main_experiment.yaml}
 INTERVAL_S=${INTERVAL_S:-$(python3 -c "print(max(1.0, $DURATION_S / 120))")}
-NODE_NICE=${NODE_NICE:-5}
+NODE_NICE=${NODE_NICE:-10}
 INTRUDER_RATE_HZ=100
 BED_STATE_RATE_HZ=30
 CLOCK_RATE_HZ=1000
 
 [ -f "$BUILD/devel/setup.bash" ] || { echo "soak.sh: no $BUILD/devel: run scripts/build.sh" >&2; exit 2; }
-# (re-configure first: soak_monitor comes from a glob of test/ros/nodes/*.cpp)
-{ cmake "$BUILD" > /dev/null && cmake --build "$BUILD" --target vibrobed_node soak_monitor -- -j2 > /dev/null; } ||
-  { echo "soak.sh: building vibrobed_node and soak_monitor failed" >&2; exit 2; }
+# (re-configure first: soak_monitor comes from a glob of test/ros/nodes/*.cpp). SOAK_NO_BUILD=1
+# (the ctest version, after `make tests`) uses what is built.
+if [ "${SOAK_NO_BUILD:-0}" != 1 ]; then
+  { cmake "$BUILD" > /dev/null && cmake --build "$BUILD" --target vibrobed_node soak_monitor -- -j2 > /dev/null; } ||
+    { echo "soak.sh: building vibrobed_node and soak_monitor failed" >&2; exit 2; }
+fi
+[ -x "$BUILD/devel/lib/vibrobed/soak_monitor" ] ||
+  { echo "soak.sh: no $BUILD/devel/lib/vibrobed/soak_monitor: build the tests target" >&2; exit 2; }
 # shellcheck disable=SC1091
 source "$BUILD/devel/setup.bash"
 mkdir -p "$OUT"
@@ -93,6 +100,8 @@ MONITOR_PID=$!
 PIDS+=("$MONITOR_PID")
 
 echo "soak.sh: $DURATION_S s wall at real_time_factor 0, scene $SCENE, results in $OUT"
+[ "$(nice)" -le 0 ] || echo "soak.sh: warning: running at niceness $(nice): the recorder and the" \
+  "subscriber may starve under load and drop messages; the node is niced by NODE_NICE already" >&2
 START=$(date +%s.%N)
 END=$(python3 -c "print($START + $DURATION_S)")
 while python3 -c "import sys,time; sys.exit(0 if time.time() < $END else 1)"; do
@@ -155,14 +164,17 @@ for topic, rate in rates.items():
     check(count == expected and off_grid == 0,
           "subscriber %s: %d messages, expected floor(%g Hz x %.3f s) = %d, %d off the k/rate grid"
           % (topic, count, rate, final_clock_s, expected, off_grid))
-    k, bad = 0, 0
-    for _, raw, _ in bag.read_messages(topics=[topic], raw=True):
+    k, bad, first_gap = 0, 0, None
+    for _, raw, t in bag.read_messages(topics=[topic], raw=True):
         k += 1
         _, secs, nsecs = struct.unpack_from("<III", raw[1])  # Header: seq, stamp
         if abs(secs + 1e-9 * nsecs - k / rate) > 1e-6:
             bad += 1
+            if first_gap is None:
+                first_gap = "first gap before the sample stamped %.3f s" % (secs + 1e-9 * nsecs)
     check(k == expected and bad == 0,
-          "bag %s: %d messages, expected %d, %d not stamped k/rate" % (topic, k, expected, bad))
+          "bag %s: %d messages, expected %d, %d not stamped k/rate%s"
+          % (topic, k, expected, bad, "; " + first_gap if first_gap else ""))
 bag.close()
 
 # Memory: RSS after the warm-up (first 20 % of the run), linear fit.
@@ -189,5 +201,5 @@ open(os.path.join(out, "summary.txt"), "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 sys.exit(1 if failures else 0)
 EOF
-[ "${KEEP_BAG:-0}" = 1 ] || rm -f "$OUT/soak.bag"
+[ "${KEEP_BAG:-0}" = 1 ] || [ "$RC" != 0 ] || rm -f "$OUT/soak.bag"
 exit $RC
