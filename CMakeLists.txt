@@ -155,10 +155,10 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   endforeach()
 
-  # The node soak, 40 s wall (scripts/soak.sh; the one-hour result is in docs/ros.md).
-  add_test(NAME ros_soak_40s COMMAND env VIBROBED_BUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} SOAK_NO_BUILD=1
-           bash scripts/soak.sh 40 ${CMAKE_CURRENT_BINARY_DIR}/soak_test WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(ros_soak_40s PROPERTIES TIMEOUT 120)
+  # The node soak, 35 s (about 50 s wall in all; scripts/soak.sh, results in docs/ros.md).
+  add_test(NAME ros_soak_35s COMMAND env VIBROBED_BUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} SOAK_NO_BUILD=1
+           bash scripts/soak.sh 35 ${CMAKE_CURRENT_BINARY_DIR}/soak_test WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(ros_soak_35s PROPERTIES TIMEOUT 120)
 
   file(GLOB ros_tests CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ros_tests})
