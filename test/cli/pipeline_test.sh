@@ -1,6 +1,7 @@
 #!/bin/bash
 # End-to-end check of the reproduction pipeline on a reduced study (a few intruder types, a few
-# trials, short runs). It checks that the pipeline works, NOT the paper's numbers:
+# trials, short runs). It checks that the pipeline works and that its D values stay within
+# ranges taken from a reference run (below), NOT the paper's numbers:
 #   experiment (and its resume) -> analyze (CSVs, report, error messages) -> wavelength ->
 #   run --trajectory-csv -> scripts/figures.py (PNGs; skipped if matplotlib is missing).
 # Usage (CMake runs it from the repo root): bash test/cli/pipeline_test.sh VIBROBED_BINARY SCRATCH_DIR
@@ -37,20 +38,14 @@ EXP=(experiment --scene config/main_experiment.yaml --trials 3 --diameters 1,7 -
 step "vibrobed ${EXP[*]}"
 rc=0
 "$BIN" "${EXP[@]}" > "$SCRATCH/exp1.out" 2> "$SCRATCH/exp1.err" || rc=$?
-if [ "$rc" = 3 ]; then
-  # Some trials stopped by the collapse watchdog: not a pipeline error, but say so.
-  echo "pipeline_test: note: experiment reported failed trials:"
-  cat "$SCRATCH/exp/failures.txt"
-elif [ "$rc" != 0 ]; then
-  cat "$SCRATCH/exp1.err" >&2
-  fail "experiment exited with $rc"
-fi
+# Exit 3 (trials stopped by the collapse watchdog) is a failure here: every trial must finish.
+[ "$rc" = 0 ] || { cat "$SCRATCH/exp1.err" "$SCRATCH/exp/failures.txt" >&2; fail "experiment exited with $rc"; }
 NBAGS=$(find "$SCRATCH/exp/bags" -name '*.bag' | wc -l | tr -d ' ')
-[ "$NBAGS" -ge 8 ] || fail "only $NBAGS bags written (expected 12, at least 8)"
+[ "$NBAGS" = 12 ] || fail "$NBAGS bags written, expected 12"
 [ -z "$(find "$SCRATCH/exp/bags" -name '*.tmp')" ] || fail "temporary bag files left behind"
 for t in d1_m1 d7_m1 d1_m4 d7_m4; do
   n=$(find "$SCRATCH/exp/bags/$t" -name '*.bag' | wc -l | tr -d ' ')
-  [ "$n" -ge 2 ] || fail "type $t has $n bags (need >= 2)"
+  [ "$n" = 3 ] || fail "type $t has $n bags, expected 3"
 done
 
 # --- 2. the same command again must resume: no finished trial is redone ----------------------
@@ -58,7 +53,7 @@ step "experiment again (resume)"
 find "$SCRATCH/exp/bags" -name '*.bag' -printf '%p %s %T@\n' | sort > "$SCRATCH/bags_before.txt"
 rc=0
 "$BIN" "${EXP[@]}" > "$SCRATCH/exp2.out" 2> "$SCRATCH/exp2.err" || rc=$?
-[ "$rc" = 0 ] || [ "$rc" = 3 ] || fail "second experiment exited with $rc"
+[ "$rc" = 0 ] || fail "second experiment exited with $rc"
 grep -q "$NBAGS already done" "$SCRATCH/exp2.err" || fail "resume: expected '$NBAGS already done' in: $(head -1 "$SCRATCH/exp2.err")"
 find "$SCRATCH/exp/bags" -name '*.bag' -printf '%p %s %T@\n' | sort > "$SCRATCH/bags_after.txt"
 cmp -s "$SCRATCH/bags_before.txt" "$SCRATCH/bags_after.txt" || fail "resume rewrote finished bags"
@@ -76,23 +71,37 @@ done
 [ "$(count_rows "$AN/diffusion.csv")" = 4 ] || fail "diffusion.csv: $(count_rows "$AN/diffusion.csv") rows, expected 4 types"
 [ "$(rows "$AN/msd.csv" | cut -d, -f1,2 | sort -u | wc -l | tr -d ' ')" = 4 ] || fail "msd.csv: expected 4 types"
 [ "$(count_rows "$AN/stability.csv")" = 4 ] || fail "stability.csv: expected 4 grid points"
-npos=0
-for D in $(column "$AN/diffusion.csv" D_m2ps); do
-  awk -v d="$D" 'BEGIN { exit !(d == d + 0 && d != "nan" && d != "inf" && d != "-inf") }' || fail "diffusion.csv: D = $D is not finite"
-  if awk -v d="$D" 'BEGIN { exit !(d > 0) }'; then npos=$((npos + 1)); fi
-done
-for se in $(column "$AN/diffusion.csv" D_stderr_m2ps); do
-  [ "$se" != nan ] || fail "diffusion.csv: missing bootstrap standard error"
-done
-column "$AN/fit.csv" label | grep -qx paper || fail "fit.csv has no paper row"
-if [ "$npos" -ge 4 ]; then
-  column "$AN/fit.csv" label | grep -qx unweighted || fail "fit.csv has no fitted (unweighted) row"
-else
-  # With 3 trials a type's D can come out <= 0; the fit then needs 4 points and must say so.
-  echo "pipeline_test: note: only $npos types with D > 0; checking the report explains the missing fit"
-  grep -q "not possible" "$AN/report.txt" || fail "report.txt does not explain the missing fit"
-  grep -q "excluded from the fit" "$AN/report.txt" || fail "report.txt does not list the excluded types"
-fi
+# D per type within the range of a reference run, made with this very command on
+# 2026-12-15 (commit 85990e1, Debian 12, 2-core AMD EPYC VM, shared):
+#   vibrobed experiment --scene config/main_experiment.yaml --trials 3 --diameters 1,7 --masses 1,4
+#     --duration 1.0 --set intruder.insert_time_s=0.3 --jobs 2, then
+#   vibrobed analyze ... --fit-start 0.0 --fit-end 0.7 --bootstrap 200
+# gave D = 1.594 +- 0.852, 2.389 +- 1.273, 1.687 +- 0.671, 4.994 +- 3.363 cm^2/s (bootstrap SE)
+# for (m/m0, d/d0) = (1, 1), (1, 7), (4, 1), (4, 7). The range is [max(D/4, D - 3 SE), D + 3 SE]:
+# wide enough for another engine that is right (3 trials are noisy), narrow enough to catch
+# an intruder that stops moving or runs away, or a D off by its units.
+column "$AN/diffusion.csv" mass_ratio > "$SCRATCH/m.txt"
+column "$AN/diffusion.csv" diameter_ratio > "$SCRATCH/d.txt"
+column "$AN/diffusion.csv" D_m2ps > "$SCRATCH/D.txt"
+column "$AN/diffusion.csv" D_stderr_m2ps > "$SCRATCH/se.txt"
+checked=0
+while IFS=' ' read -r m d D se; do
+  case "$m,$d" in
+    1,1) lo=0.40e-4 hi=4.15e-4 ;;
+    1,7) lo=0.60e-4 hi=6.21e-4 ;;
+    4,1) lo=0.42e-4 hi=3.70e-4 ;;
+    4,7) lo=1.25e-4 hi=15.08e-4 ;;
+    *) fail "diffusion.csv: unexpected type m/m0 = $m, d/d0 = $d" ;;
+  esac
+  awk -v d="$D" -v lo="$lo" -v hi="$hi" 'BEGIN { exit !(d + 0 == d && d >= lo && d <= hi) }' ||
+    fail "diffusion.csv: type ($m, $d): D = $D m^2/s outside the reference range [$lo, $hi]"
+  awk -v s="$se" 'BEGIN { exit !(s + 0 == s && s > 0) }' || fail "diffusion.csv: type ($m, $d): bootstrap stderr $se"
+  checked=$((checked + 1))
+done < <(paste -d' ' "$SCRATCH/m.txt" "$SCRATCH/d.txt" "$SCRATCH/D.txt" "$SCRATCH/se.txt")
+[ "$checked" = 4 ] || fail "diffusion.csv: $checked types checked, expected 4"
+column "$AN/fit.csv" label > "$SCRATCH/labels.txt"
+grep -qx paper "$SCRATCH/labels.txt" || fail "fit.csv has no paper row"
+grep -qx unweighted "$SCRATCH/labels.txt" || fail "fit.csv has no fitted (unweighted) row"
 grep -q alpha "$AN/report.txt" || fail "report.txt does not mention alpha"
 grep -q beta "$AN/report.txt" || fail "report.txt does not mention beta"
 grep -q "cm^2/s" "$AN/report.txt" || fail "report.txt has no cm^2/s values"

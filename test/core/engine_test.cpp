@@ -596,17 +596,36 @@ TEST(EngineCollapse, MinimumReboundRunsAtOtherVibrations) {
                              << " s: " << error.substr(0, 120);
 }
 
-TEST(EngineCollapse, DefaultRemedyAtGamma2EndsOrStopsCleanly) {
-  Scene s;
-  s.gamma = 2.0;
-  Engine e(s);
-  try {
-    e.advance_to(1.0);
-    EXPECT_DOUBLE_EQ(e.time(), 1.0);
-  } catch (const CollapseError& err) {
-    EXPECT_NE(std::string(err.what()).find("Zeno"), std::string::npos) << err.what();
-    EXPECT_LT(e.time(), 1.0);
+// The bed rises with Gamma: its mean granule height above the mean floor, averaged over
+// 0.5 .. 1 s, grows from Gamma = 2 (a layer barely lifted) over 3.6 to 5. Collapse knobs
+// explicit (TC, t_c = 1e-5 s, minimum rebound 1e-2 m/s): every run must complete.
+TEST(EngineCollapse, BedRisesWithGamma) {
+  std::vector<double> height_d0;
+  for (const double gamma : {2.0, 3.6, 5.0}) {
+    Scene s;
+    s.gamma = gamma;
+    s.intruder.enabled = false;
+    s.collapse = CollapseModel::TC;
+    s.tc_s = 1e-5;
+    s.v_crit_mps = 1e-6;
+    s.v_rebound_mps = 1e-2;
+    Engine e(s);
+    double sum = 0.0;
+    int samples = 0;
+    for (int k = 1; k <= 100; ++k) {
+      ASSERT_NO_THROW(e.advance_to(0.01 * k)) << "Gamma = " << gamma << ": stopped";
+      if (k <= 50) continue;
+      for (const DiskState& d : e.snapshot()) sum += d.position_m.y() / s.granule_diameter_m;
+      samples += static_cast<int>(e.num_disks());
+    }
+    height_d0.push_back(sum / samples);
+    std::printf("Gamma = %.1f: mean granule height %.2f d0 over 0.5 .. 1 s\n", gamma,
+                height_d0.back());
+    EXPECT_LE(std::abs(e.energy_balance_error_J()), 1e-9 * e.kinetic_energy_J() + 1e-15);
   }
+  EXPECT_LT(height_d0[0], height_d0[1]);
+  EXPECT_LT(height_d0[1], height_d0[2]);
+  EXPECT_LT(height_d0[0], 0.7 * height_d0[2]);
 }
 
 // --- watchdog -------------------------------------------------------------------------------

@@ -4,9 +4,12 @@
 // Every run is checked at many instants through Engine::snapshot(): no pair overlaps by more
 // than 1e-9 d0 (periodic images included), no disk is below the floor by more than the floor
 // tolerance (+ 1e-9 d0), above the ceiling or outside the side walls, every number is finite,
-// and the energy balance closes to round-off. A run either ends with a bounded number of
-// events per disk and period, or stops with a clean CollapseError from the watchdog. A
-// wall-clock guard between the checks is only a safety net against a hang, not the assertion.
+// and the energy balance closes to round-off. Every run here must complete, with a bounded
+// number of events per disk and period, and most also check a physical property of the state
+// it ends in; the collapse knobs are set explicitly (bed()), so a change of the defaults does
+// not change what is tested. (The watchdog's clean stop of a Zeno cascade is tested in
+// engine_test.cpp, EngineWatchdog.) A wall-clock guard between the checks is only a safety net
+// against a hang, not the assertion.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -40,11 +43,18 @@ constexpr double kOverlapD0 = 1e-9;  // allowed overlap and boundary penetration
 /// watchdog's default limit is 500.
 constexpr double kMaxEventsPerDiskPerMs = 200;
 
-/// The main experiment's bed without its intruder (the base of most extremes).
+/// The main experiment's bed without its intruder (the base of most extremes), with the
+/// collapse knobs of this suite set explicitly: TC model, t_c = 1e-5 s, v_crit = 1e-6 m/s, no
+/// minimum rebound, watchdog 500 events per disk per ms.
 Scene bed() {
   Scene s;
   s.name = "extreme";
   s.intruder.enabled = false;
+  s.collapse = CollapseModel::TC;
+  s.tc_s = 1e-5;
+  s.v_crit_mps = 1e-6;
+  s.v_rebound_mps = 0.0;
+  s.max_events_per_disk_per_ms = 500;
   return s;
 }
 
@@ -64,7 +74,28 @@ struct Checked {
   double max_events_per_disk_per_ms = 0.0;
   double wall_s = 0.0;
   bool intruder_inserted = false;
+  // The state at the end (granules only): mean centre height and highest top above the mean
+  // floor in d0, and mean kinetic energy per granule in units of m0 g d0.
+  double final_mean_y_d0 = 0.0;
+  double final_max_top_d0 = 0.0;
+  double final_ke_per_mgd = 0.0;
+  std::uint64_t ceiling_events = 0;
+  /// Mean granule centre height above the mean floor [d0], averaged over the checks of the
+  /// second half of the run.
+  double late_mean_y_d0 = 0.0;
 };
+
+/// Mean centre height of the granules above the mean floor, in d0.
+double mean_granule_y_d0(const Engine& e) {
+  double sum = 0.0;
+  int n = 0;
+  for (const DiskState& d : e.snapshot()) {
+    if (d.intruder) continue;
+    sum += d.position_m.y();
+    ++n;
+  }
+  return sum / std::max(n, 1) / e.granule_diameter_m();
+}
 
 /// The wall-clock safety net is multiplied by VIBROBED_TEST_TIME_SCALE (scripts/sanitize.sh
 /// sets it: Debug with sanitizers is much slower). It never decides a test's verdict on its own
@@ -104,6 +135,7 @@ Checked run_checked(const Scene& scene, double duration_s, int checks, double wa
   note(check_geometry(e));
   double t_prev = 0.0;
   std::uint64_t events_prev = 0;
+  int late = 0;
   for (int k = 1; k <= checks; ++k) {
     try {
       e.advance_to(duration_s * k / checks);
@@ -114,6 +146,10 @@ Checked run_checked(const Scene& scene, double duration_s, int checks, double wa
     }
     ++c.checks;
     note(check_geometry(e));
+    if (2 * k > checks) {
+      c.late_mean_y_d0 += mean_granule_y_d0(e);
+      ++late;
+    }
     if (e.time() - t_prev >= 1e-3 * (1.0 - 1e-9)) {
       const double rate = static_cast<double>(e.stats().events.total() - events_prev) /
                           (static_cast<double>(e.num_disks()) * (e.time() - t_prev) * 1e3);
@@ -137,6 +173,20 @@ Checked run_checked(const Scene& scene, double duration_s, int checks, double wa
   c.events_per_disk_per_period =
       static_cast<double>(c.events) / (static_cast<double>(e.num_disks()) * std::max(periods, 1.0));
   c.intruder_inserted = e.intruder_index().has_value();
+  const double d0 = scene.granule_diameter_m;
+  int granules = 0;
+  for (const DiskState& d : e.snapshot()) {
+    if (d.intruder) continue;
+    ++granules;
+    c.final_mean_y_d0 += d.position_m.y() / d0;
+    c.final_max_top_d0 = std::max(c.final_max_top_d0, (d.position_m.y() + d.radius_m) / d0);
+    c.final_ke_per_mgd += 0.5 * d.mass_kg * d.velocity_mps.squaredNorm() /
+                          (scene.granule_mass_kg * std::max(scene.gravity_mps2, 1e-300) * d0);
+  }
+  c.ceiling_events = e.stats().events.ceiling;
+  c.late_mean_y_d0 /= std::max(late, 1);
+  c.final_mean_y_d0 /= std::max(granules, 1);
+  c.final_ke_per_mgd /= std::max(granules, 1);
   return c;
 }
 
@@ -150,7 +200,9 @@ std::string describe(const Checked& c) {
      << c.max_events_per_disk_per_ms << " per disk per ms), max overlap " << c.worst.max_overlap_m
      << " m, floor " << c.worst.max_floor_penetration_m << " m, ceiling "
      << c.worst.max_ceiling_penetration_m << " m, walls " << c.worst.max_wall_penetration_m
-     << " m, energy error " << c.worst_energy_error_rel << " of the scale";
+     << " m, energy error " << c.worst_energy_error_rel << " of the scale; at the end mean y "
+     << c.final_mean_y_d0 << " d0, top " << c.final_max_top_d0 << " d0, KE/granule "
+     << c.final_ke_per_mgd << " m0 g d0; mean y over the second half " << c.late_mean_y_d0 << " d0";
   if (c.collapsed) os << "; " << c.message.substr(0, 160);
   return os.str();
 }
@@ -172,27 +224,14 @@ void expect_invariants(const Scene& s, const Checked& c, const std::string& what
   }
 }
 
-/// A run that must end: invariants, no collapse, bounded events per disk and period.
-void expect_runs_through(const Scene& s, double duration_s, int checks, const std::string& what,
-                         double max_rate = kMaxEventsPerDiskPerMs) {
+/// A run that must end: invariants, no collapse, bounded events per disk and period. Returns
+/// what happened, for the caller's physical checks.
+Checked expect_runs_through(const Scene& s, double duration_s, int checks, const std::string& what,
+                            double max_rate = kMaxEventsPerDiskPerMs) {
   const Checked c = run_checked(s, duration_s, checks);
   std::printf("[ extreme  ] %s: %s\n", what.c_str(), describe(c).c_str());
   expect_invariants(s, c, what);
   EXPECT_FALSE(c.collapsed) << what << ": " << describe(c);
-  if (!c.collapsed && !c.timed_out) {
-    EXPECT_DOUBLE_EQ(c.t_end_s, duration_s) << what;
-    EXPECT_LE(c.max_events_per_disk_per_ms, max_rate) << what << ": " << describe(c);
-  }
-}
-
-/// A run that may fall into a Zeno cascade: invariants, and either bounded events or a clean
-/// CollapseError. Returns what happened.
-Checked expect_runs_or_collapses(const Scene& s, double duration_s, int checks,
-                                 const std::string& what,
-                                 double max_rate = kMaxEventsPerDiskPerMs) {
-  const Checked c = run_checked(s, duration_s, checks);
-  std::printf("[ extreme  ] %s: %s\n", what.c_str(), describe(c).c_str());
-  expect_invariants(s, c, what);
   if (!c.collapsed && !c.timed_out) {
     EXPECT_DOUBLE_EQ(c.t_end_s, duration_s) << what;
     EXPECT_LE(c.max_events_per_disk_per_ms, max_rate) << what << ": " << describe(c);
@@ -208,25 +247,25 @@ Checked expect_runs_or_collapses(const Scene& s, double duration_s, int checks,
 // With the default remedy the resting main bed (N = 180, 12 layers) settles at about 1200
 // events per disk per ms of simulated time, 2e8 per simulated second, sustained: one
 // simulated second would take minutes of wall time. The watchdog's default (500 per disk per
-// ms; it was 2000, which let this run crawl on) now stops it with a clean report.
-TEST(ExtremesVibration, GammaZeroRestingBedHasABoundedEventRate) {
-  Scene s = bed();
-  s.gamma = 0.0;
-  expect_runs_or_collapses(s, 0.16, 32, "Gamma = 0, N = 180 (default remedy)");
-}
-
-// The minimum rebound speed carries the resting bed at a bounded rate.
-TEST(ExtremesVibration, GammaZeroWithMinimumRebound) {
+// ms; it was 2000, which let this run crawl on) stops it with a clean report. The minimum
+// rebound speed carries the resting bed at a bounded rate, and the bed must then be at rest:
+// a pile (180 granules, 30 d0 wide: 6 layers) whose kinetic energy is that of the 1e-2 m/s
+// rebounds, far below m0 g d0.
+TEST(ExtremesVibration, GammaZeroWithMinimumReboundComesToRest) {
   Scene s = bed();
   s.gamma = 0.0;
   s.v_rebound_mps = 1e-2;
-  expect_runs_through(s, 0.5, 100, "Gamma = 0, N = 180, v_rebound = 1e-2");
+  const Checked c = expect_runs_through(s, 0.5, 100, "Gamma = 0, N = 180, v_rebound = 1e-2");
+  EXPECT_LT(c.final_ke_per_mgd, 0.01) << describe(c);
+  EXPECT_LT(c.final_max_top_d0, 7.5) << describe(c);
+  EXPECT_LT(c.final_mean_y_d0, 4.0) << describe(c);
 }
 
 TEST(ExtremesVibration, GammaTwentyThrowsTheBedAtTheCeiling) {
   Scene s = bed();
   s.gamma = 20.0;  // A = 33 d0, floor speed 3.1 m/s: granules reach the ceiling at 200 d0
-  expect_runs_through(s, 0.5, 100, "Gamma = 20");
+  const Checked c = expect_runs_through(s, 0.5, 100, "Gamma = 20");
+  EXPECT_GT(c.ceiling_events, 0u) << describe(c);
 }
 
 TEST(ExtremesVibration, OneHertz) {
@@ -248,12 +287,15 @@ TEST(ExtremesVibration, OneHertzNeedsAHigherCeiling) {
 }
 
 // f = 500 Hz: A = 0.0024 d0, the floor barely moves and the bed is a dense pile on a
-// fast-shaking floor.
+// fast-shaking floor (the minimum rebound carries it, as at Gamma = 0): it settles like the
+// resting bed.
 TEST(ExtremesVibration, FiveHundredHertz) {
   Scene s = bed();
   s.frequency_hz = 500.0;
-  s.max_events_per_disk_per_ms = 500;
-  expect_runs_or_collapses(s, 0.1, 50, "f = 500 Hz, 50 periods");
+  s.v_rebound_mps = 1e-2;
+  const Checked c = expect_runs_through(s, 0.3, 60, "f = 500 Hz, 150 periods, v_rebound = 1e-2");
+  EXPECT_LT(c.final_max_top_d0, 7.5) << describe(c);
+  EXPECT_LT(c.final_mean_y_d0, 4.0) << describe(c);
 }
 
 // A run of 1000 periods (100 s at 10 Hz) of a small bed: no drift in the bookkeeping, the
@@ -322,34 +364,28 @@ TEST(ExtremesIntruder, TooWideIsRefused) {
 
 // --- contacts -------------------------------------------------------------------------------
 
+// e0 = 0: elastic, the floor pumps energy in and nothing takes it out; e0 = 1: e = 1 - v^0.2,
+// strongly dissipative (e = 0.37 at 0.1 m/s; TC alone lets it collapse onto the floor, so the
+// minimum rebound carries it). The elastic bed must stand far higher (time average over the
+// second half of the run).
 TEST(ExtremesContact, RestitutionSlopeZeroAndOne) {
-  {
-    Scene s = bed();
-    s.granule_granule.e0 = s.granule_wall.e0 = 0.0;  // elastic
-    expect_runs_through(s, 1.0, 100, "e0 = 0");
-  }
-  // e0 = 1: e = 1 - v^0.2, strongly dissipative (e = 0.37 at 0.1 m/s). With the default remedy
-  // the bed collapses onto the floor (t = 0.42 s, seed 1): a clean CollapseError.
-  {
-    Scene s = bed();
-    s.granule_granule.e0 = s.granule_wall.e0 = 1.0;
-    expect_runs_or_collapses(s, 1.0, 100, "e0 = 1 (default remedy)");
-  }
-  {
-    Scene s = bed();
-    s.granule_granule.e0 = s.granule_wall.e0 = 1.0;
-    s.v_rebound_mps = 1e-2;
-    expect_runs_through(s, 1.0, 100, "e0 = 1, v_rebound = 1e-2");
-  }
+  Scene elastic = bed();
+  elastic.granule_granule.e0 = elastic.granule_wall.e0 = 0.0;
+  const Checked c0 = expect_runs_through(elastic, 1.0, 100, "e0 = 0");
+  Scene lossy = bed();
+  lossy.granule_granule.e0 = lossy.granule_wall.e0 = 1.0;
+  lossy.v_rebound_mps = 1e-2;
+  const Checked c1 = expect_runs_through(lossy, 1.0, 100, "e0 = 1, v_rebound = 1e-2");
+  EXPECT_GT(c0.late_mean_y_d0, 2.0 * c1.late_mean_y_d0) << describe(c0) << "; " << describe(c1);
 }
 
-// Constant restitution with e0 = 1 is e = 0: perfectly inelastic, the textbook collapse.
+// Constant restitution with e0 = 1 is e = 0: perfectly inelastic, the textbook collapse
+// (carried by the minimum rebound). (Its mean height over the second half, 10.2 d0, is that of
+// the paper's contacts with the same remedy, 10.2 d0: the floor's throws set it.)
 TEST(ExtremesContact, PerfectlyInelasticConstantRestitution) {
   Scene s = bed();
   s.restitution = RestitutionModel::Constant;
   s.granule_granule.e0 = s.granule_wall.e0 = 1.0;
-  s.max_events_per_disk_per_ms = 500;
-  expect_runs_or_collapses(s, 0.5, 50, "constant restitution, e = 0 (default remedy)");
   s.v_rebound_mps = 1e-2;
   expect_runs_through(s, 0.5, 50, "constant restitution, e = 0, v_rebound = 1e-2");
 }
@@ -369,14 +405,6 @@ TEST(ExtremesCollapse, VCritZeroIsHandled) {
     Scene s = bed();
     s.v_crit_mps = 0.0;  // TC model alone
     expect_runs_through(s, 1.0, 100, "v_crit = 0, TC");
-  }
-  {
-    // No remedy at all: the first landing may cascade; the watchdog must then stop it.
-    Scene s = bed();
-    s.collapse = CollapseModel::VCrit;
-    s.v_crit_mps = 0.0;
-    s.max_events_per_disk_per_ms = 500;
-    expect_runs_or_collapses(s, 0.5, 50, "v_crit = 0, no TC");
   }
 }
 
@@ -421,13 +449,16 @@ TEST(ExtremesCollapse, NegativeKnobsAreRefused) {
 
 // --- dense beds -----------------------------------------------------------------------------
 
-// Lattice spacing 1.01 d0: every granule starts 0.01 d0 from its neighbours.
+// Lattice spacing 1.01 d0: every granule starts 0.01 d0 from its neighbours (carried by the
+// minimum rebound). The vibrated floor fluidises it: the bed ends above its initial lattice
+// (top 10.1 d0 above the floor's top).
 TEST(ExtremesDense, DenselyPackedBed) {
   Scene s = bed();
   s.lattice_spacing_d0 = 1.01;
   s.num_granules = 290;  // 29 columns x 10 rows
-  s.max_events_per_disk_per_ms = 500;
-  expect_runs_or_collapses(s, 0.4, 80, "spacing 1.01 d0, N = 290");
+  s.v_rebound_mps = 1e-2;
+  const Checked c = expect_runs_through(s, 0.4, 80, "spacing 1.01 d0, N = 290, v_rebound = 1e-2");
+  EXPECT_GT(c.final_max_top_d0, 12.0) << describe(c);
 }
 
 // --- property: random valid scenes ----------------------------------------------------------
