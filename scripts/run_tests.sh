@@ -16,6 +16,29 @@ rm -rf build-release/test_results
 cd build-release
 status=0
 ctest --output-on-failure -j2 --timeout 900 || status=$?
-# catkin's own verdict over the result files (a rostest counts twice: rostest-*.xml and rosunit-*.xml)
+# catkin's own verdict over the result files. Its "Summary: N tests" is not the number of test
+# cases: it adds up the tests attribute of both the <testsuites> root and every <testsuite> of
+# a GoogleTest file (each case twice), and a rostest writes two files for the same cases
+# (rostest-*.xml and rosunit-*.xml). The count printed after it is the true one.
 catkin_test_results test_results || status=$?
+# Test cases that ran: each <testcase> of the GoogleTest files (gtest-*.xml) and of the
+# rostests (rosunit-*.xml; rostest-*.xml repeats them), plus one per CLI shell test.
+/usr/bin/python3 - test_results "$(ctest -N -R '^cli_' | grep -c 'Test *#')" <<'PY' || status=$?
+import glob, os, sys
+import xml.etree.ElementTree as ET
+ran = failed = 0
+per_file = []
+for path in sorted(glob.glob(os.path.join(sys.argv[1], "**", "*.xml"), recursive=True)):
+    name = os.path.basename(path)
+    if not (name.startswith("gtest-") or name.startswith("rosunit-")):
+        continue
+    cases = [c for c in ET.parse(path).getroot().iter("testcase") if c.get("status", "run") == "run"]
+    bad = sum(1 for c in cases if c.find("failure") is not None or c.find("error") is not None)
+    ran += len(cases)
+    failed += bad
+    per_file.append("%s %d" % (name[:-4], len(cases)))
+cli = int(sys.argv[2])
+print("run_tests.sh: %d test cases ran (%s, cli shell tests %d), %d failed"
+      % (ran + cli, ", ".join(per_file), cli, failed))
+PY
 exit $status

@@ -65,6 +65,22 @@ TEST(KnownAnswerBootstrap, StandardErrorMatchesTheSpreadOverIndependentEnsembles
   EXPECT_LT(se_spread, 0.35 * mean_se);
 }
 
+// A bootstrap resamples all the trials, whatever their order: an ensemble whose first half
+// are copies of one walk and whose second half are independent walks must give the same
+// standard error (to the resampling noise of 1000 resamples, ~3 %) in either order. A
+// bootstrap that drew from the first half only would see no spread at all in one order.
+TEST(KnownAnswerBootstrap, ResamplesEveryTrialWhateverTheirOrder) {
+  std::mt19937_64 rng(99);
+  std::vector<va::Trajectory> trials(20, walks(rng, 1).front());
+  for (const va::Trajectory& t : walks(rng, 20)) trials.push_back(t);
+  std::vector<va::Trajectory> reversed(trials.rbegin(), trials.rend());
+  const double a = va::fit_diffusion(trials, 0.2, 1.4, 7, 1000).D_bootstrap_stderr_m2ps;
+  const double b = va::fit_diffusion(reversed, 0.2, 1.4, 7, 1000).D_bootstrap_stderr_m2ps;
+  std::printf("bootstrap SE %.4e (copies first) vs %.4e (copies last)\n", a, b);
+  EXPECT_GT(a, 0.0);
+  EXPECT_NEAR(a / b, 1.0, 0.15) << "the bootstrap does not resample every trial";
+}
+
 // The threshold is z / sqrt(n - j) at the peak lag j, and the normalised peak r = C(j) /
 // var(h) (population variance), both computed here from the pattern; the flag is r >
 // threshold, checked on both sides of it by moving z.
