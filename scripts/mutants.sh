@@ -12,10 +12,11 @@
 #                       seeds, which need minutes and check invariants the others check too)
 #   analysis mutants -> analysis_tests (all)
 #   CLI mutants      -> the CLI shell test(s) named in the mutant's line
+# (only that layer's target is rebuilt: core_tests, analysis_tests or the vibrobed binary).
 # Usage: scripts/mutants.sh [ID ...]   (no ID: every mutant). Writes a Markdown table to
 # stdout and to $VIBROBED_MUTANTS_DIR/report.md. Exit status 0 when every mutant was caught.
 set -eo pipefail
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
+ROOT=${VIBROBED_MUTANTS_ROOT:-$(cd "$(dirname "$0")/.." && pwd)}  # the checkout to copy
 WORK=${VIBROBED_MUTANTS_DIR:-/tmp/vibrobed-mutants}
 SRC=$WORK/src
 BUILD=$WORK/build
@@ -59,27 +60,41 @@ MUTANTS=(
 )
 
 want=("$@")
-selected() {
-  [ ${#want[@]} = 0 ] && return 0
-  local w
-  for w in "${want[@]}"; do [ "$w" = "$1" ] && return 0; done
-  return 1
-}
 
-rm -rf "$WORK"
+# VIBROBED_MUTANTS_REUSE=1 keeps an earlier copy's build (the sources are refreshed from the
+# checkout; files whose content is unchanged keep their time stamps, so only changed ones are
+# rebuilt). VIBROBED_MUTANTS_BASELINE="core analysis ..." limits the unmutated run to those
+# layers (after a reused build whose full baseline passed).
+if [ "${VIBROBED_MUTANTS_REUSE:-0}" != 1 ]; then rm -rf "$WORK"; fi
 mkdir -p "$SRC" "$LOGS" "$WORK/scratch"
-(cd "$ROOT" && git ls-files -co --exclude-standard -z | tar --null -T - -cf -) | tar -C "$SRC" -xf -
+rm -rf "$WORK/new"
+mkdir -p "$WORK/new"
+(cd "$ROOT" && git ls-files -co --exclude-standard -z | tar --null -T - -cf -) | tar -C "$WORK/new" -xf -
+# Copy over only the files whose content differs, so unchanged files keep their stamps.
+(cd "$WORK/new" && find . -type f -print0) | while IFS= read -r -d '' f; do
+  cmp -s "$WORK/new/$f" "$SRC/$f" || { mkdir -p "$(dirname "$SRC/$f")" && cp "$WORK/new/$f" "$SRC/$f"; }
+done
+rm -rf "$WORK/new"
 echo "mutants.sh: copy of $ROOT ($(cd "$ROOT" && git rev-parse --short HEAD)$(cd "$ROOT" && git diff --quiet || echo ', with uncommitted changes')) in $SRC" >&2
 
 TARGETS=(core_tests analysis_tests vibrobed vibrobed_generate_messages_py)
+# build LOG [LAYER]: everything, or only what the layer's tests run.
 build() {
-  cmake --build "$BUILD" --target "${TARGETS[@]}" -- -j"$JOBS" > "$1" 2>&1
+  local targets=("${TARGETS[@]}")
+  case "$2" in
+    core) targets=(core_tests) ;;
+    analysis) targets=(analysis_tests) ;;
+    cli:*) targets=(vibrobed) ;;
+  esac
+  cmake --build "$BUILD" --target "${targets[@]}" -- -j"$JOBS" > "$1" 2>&1
 }
 echo "mutants.sh: building the copy once (Release)" >&2
-cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release > "$LOGS/configure.log" 2>&1 || {
-  cat "$LOGS/configure.log" >&2
-  exit 1
-}
+if [ ! -f "$BUILD/CMakeCache.txt" ]; then
+  cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release > "$LOGS/configure.log" 2>&1 || {
+    cat "$LOGS/configure.log" >&2
+    exit 1
+  }
+fi
 build "$LOGS/build.log" || { tail -30 "$LOGS/build.log" >&2; exit 1; }
 # shellcheck disable=SC1091
 source "$BUILD/devel/setup.bash"
@@ -117,7 +132,7 @@ run_layer() {
 }
 
 echo "mutants.sh: baseline (no mutant)" >&2
-for layer in core analysis cli:analyze_unwrap_test+check_every_test+tradeoff_test+experiment_failures_test+pipeline_test; do
+for layer in ${VIBROBED_MUTANTS_BASELINE:-core analysis cli:analyze_unwrap_test+check_every_test+tradeoff_test+experiment_failures_test+pipeline_test}; do
   if ! run_layer "$layer" "$LOGS/baseline_${layer//[:+]/_}.log" > /dev/null; then
     echo "mutants.sh: the unmutated copy fails $layer (see $LOGS); stopping" >&2
     exit 1
@@ -129,9 +144,21 @@ caught=0 survived=0 other=0
   echo "| mutant | file | bug | result | caught by |"
   echo "|---|---|---|---|---|"
 } > "$WORK/report.md"
-for spec in "${MUTANTS[@]}"; do
+# The mutants to run, in the order given on the command line (default: the list's order).
+order=()
+if [ ${#want[@]} = 0 ]; then
+  order=("${MUTANTS[@]}")
+else
+  for w in "${want[@]}"; do
+    found=0
+    for spec in "${MUTANTS[@]}"; do
+      [ "${spec%%@*}" = "$w" ] && { order+=("$spec"); found=1; }
+    done
+    [ "$found" = 1 ] || { echo "mutants.sh: no mutant $w" >&2; exit 2; }
+  done
+fi
+for spec in "${order[@]}"; do
   IFS='@' read -r id file expr layer what <<< "$spec"
-  selected "$id" || continue
   f=$SRC/$file
   cp -p "$f" "$WORK/orig"
   sed -i -e "$expr" "$f"
@@ -140,7 +167,7 @@ for spec in "${MUTANTS[@]}"; do
     result="NOT APPLIED (pattern not found)"
     by="-"
     other=$((other + 1))
-  elif ! build "$LOGS/$id.build.log"; then
+  elif ! build "$LOGS/$id.build.log" "$layer"; then
     result="build failed"
     by="-"
     other=$((other + 1))

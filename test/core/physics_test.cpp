@@ -429,6 +429,51 @@ TEST(PhysicsMinimumRebound, SlowCollisionsSeparateAtTheMinimumReboundSpeed) {
   EXPECT_EQ(e.stats().min_rebounds, 2u);
 }
 
+// --- TC model -------------------------------------------------------------------------------
+
+// TC model (Luding-McNamara): a collision is elastic when EITHER disk collided less than t_c
+// ago, else it has e = 1 - e0. The test keeps its own record of each disk's last collision
+// (from the observer) and checks the measured restitution of every pair collision against it,
+// in a gas where t_c (2 ms) is a sizeable fraction of the mean free time.
+TEST(PhysicsCollapseModel, TcMakesACollisionElasticWhenEitherDiskCollidedRecently) {
+  Scene s = quiet_box(true);
+  s.num_granules = 120;
+  s.lattice_spacing_d0 = 1.6;
+  s.initial_speed_mps = 0.2;
+  s.granule_granule = {0.0, -1.0, 0.2};  // e = 0.8
+  s.granule_wall = {0.0, -1.0, 0.2};
+  s.collapse = CollapseModel::TC;
+  s.tc_s = 2e-3;
+  s.seed = 21;
+  Engine e(s);
+  std::vector<double> last(e.num_disks(), -kInf);
+  int recent_i = 0, recent_j_only = 0, neither = 0;
+  double max_err = 0.0;
+  e.set_event_observer([&](const EventRecord& r) {
+    if (r.type == EventType::CellCrossing || r.type == EventType::Recheck) return;
+    if (!r.outcome.approaching) return;
+    if (r.type == EventType::Pair) {
+      const std::size_t j = static_cast<std::size_t>(r.j);
+      const bool ri = r.time_s - last[r.i] < s.tc_s, rj = r.time_s - last[j] < s.tc_s;
+      const double want = (ri || rj) ? 1.0 : 0.8;
+      max_err = std::max(max_err, std::abs(measured_e(r, e.width_m(), true) - want));
+      (ri ? recent_i : rj ? recent_j_only : neither)++;
+      last[j] = r.time_s;
+    }
+    last[r.i] = r.time_s;
+  });
+  e.advance_to(0.5);
+  std::printf(
+      "TC: %d collisions with i recent, %d with only j recent, %d with neither; max |e - "
+      "expected| %.1e\n",
+      recent_i, recent_j_only, neither, max_err);
+  // (149, 19 and 601 in 0.5 s.)
+  EXPECT_GT(recent_i, 100);
+  EXPECT_GT(recent_j_only, 10) << "no collision tests the partner's side of the rule";
+  EXPECT_GT(neither, 400);
+  EXPECT_LE(max_err, 1e-9) << "the TC rule was not applied as written";
+}
+
 // --- energy balance, summed independently ---------------------------------------------------
 
 // The vibrated bed (collapse knobs explicit): the total energy from snapshots must equal the
