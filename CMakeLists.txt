@@ -21,8 +21,11 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
+# Debian's TBB ships its CMake config (TBB::tbb); cmake_modules' FindTBB is not wanted.
+#catkin_lint: ignore_once missing_cmake_modules
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of trial files (libcrypto)
 
 if(VIBROBED_WITH_ROS)
   find_package(catkin REQUIRED COMPONENTS
@@ -36,105 +39,137 @@ if(VIBROBED_WITH_ROS)
 
   catkin_package(
     INCLUDE_DIRS include
-    LIBRARIES vibrobed_core vibrobed_scene
+    LIBRARIES vibrobed_core vibrobed_scene vibrobed_experiment
     CATKIN_DEPENDS roscpp rosbag std_msgs std_srvs geometry_msgs visualization_msgs
                    rosgraph_msgs message_runtime dynamic_reconfigure)
 endif()
 
+# The package version, from package.xml (also without catkin).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/package.xml VIBROBED_PACKAGE_XML)
+string(REGEX MATCH "<version>([^<]+)</version>" _ "${VIBROBED_PACKAGE_XML}")
+set(VIBROBED_PACKAGE_VERSION "${CMAKE_MATCH_1}")
+
+# Layering: every target names its own include directories (no directory-wide
+# include_directories), so only the ROS targets see ROS's and the generated messages' paths.
+# Debian installs ROS's headers into /usr/include, which every target sees; the layering test
+# (scripts/check_layers.sh, ctest layering_check) therefore checks the compiled dependencies
+# of core, analysis, io and experiment for ROS headers.
+set(VIBROBED_INCLUDE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+
 # --- ROS-free core: the engine and the analysis math (Eigen + standard library only) ---
 file(GLOB VIBROBED_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/analysis/*.cpp)
 add_library(vibrobed_core ${VIBROBED_CORE_SOURCES})
-target_include_directories(vibrobed_core PUBLIC include)
+target_include_directories(vibrobed_core PUBLIC ${VIBROBED_INCLUDE})
 target_link_libraries(vibrobed_core PUBLIC Eigen3::Eigen)
 target_compile_options(vibrobed_core PRIVATE ${VIBROBED_WARNINGS})
 
 # --- Scene files: one YAML schema and validator, shared by the node and the command line ---
 file(GLOB VIBROBED_SCENE_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
 add_library(vibrobed_scene ${VIBROBED_SCENE_SOURCES})
-target_include_directories(vibrobed_scene PUBLIC include)
+target_include_directories(vibrobed_scene PUBLIC ${VIBROBED_INCLUDE})
 target_link_libraries(vibrobed_scene PUBLIC vibrobed_core yaml-cpp fmt::fmt)
 target_compile_options(vibrobed_scene PRIVATE ${VIBROBED_WARNINGS})
 
+# --- Experiment layer (ROS-free, no CLI): ensemble runner, seeds, sampling, storage interface,
+# the studies behind the subcommands ---
+file(GLOB VIBROBED_EXPERIMENT_SOURCES CONFIGURE_DEPENDS src/experiment/*.cpp)
+add_library(vibrobed_experiment ${VIBROBED_EXPERIMENT_SOURCES})
+target_include_directories(vibrobed_experiment PUBLIC ${VIBROBED_INCLUDE})
+target_link_libraries(vibrobed_experiment PUBLIC vibrobed_scene vibrobed_core fmt::fmt TBB::tbb Threads::Threads
+                      PRIVATE OpenSSL::Crypto)
+target_compile_options(vibrobed_experiment PRIVATE ${VIBROBED_WARNINGS})
+target_compile_definitions(vibrobed_experiment PRIVATE VIBROBED_VERSION="${VIBROBED_PACKAGE_VERSION}")
+
 if(VIBROBED_WITH_ROS)
-  include_directories(include ${catkin_INCLUDE_DIRS})
-  # --- Thin ROS layer: node class, message converters, bag I/O ---
+  # generate_messages() adds the devel space's include folder (the generated messages)
+  # directory-wide; ROS's own include paths are given to the ROS targets only.
+  # --- Thin ROS layer: node class, message converters ---
   file(GLOB VIBROBED_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
   list(FILTER VIBROBED_ROS_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
   add_library(vibrobed_ros ${VIBROBED_ROS_SOURCES})
+  target_include_directories(vibrobed_ros PUBLIC ${VIBROBED_INCLUDE} PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(vibrobed_ros PUBLIC vibrobed_scene vibrobed_core ${catkin_LIBRARIES} fmt::fmt)
   target_compile_options(vibrobed_ros PRIVATE ${VIBROBED_WARNINGS})
-  target_compile_definitions(vibrobed_ros PRIVATE VIBROBED_VERSION="${vibrobed_VERSION}")
+  target_compile_definitions(vibrobed_ros PRIVATE VIBROBED_VERSION="${VIBROBED_PACKAGE_VERSION}")
   add_dependencies(vibrobed_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
+  # --- rosbag trajectory backend of the experiment layer ---
+  add_library(vibrobed_bag src/bag/bag_trajectory.cpp)
+  target_include_directories(vibrobed_bag PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(vibrobed_bag PUBLIC vibrobed_experiment vibrobed_ros)
+  target_compile_options(vibrobed_bag PRIVATE ${VIBROBED_WARNINGS})
+
   add_executable(vibrobed_node src/ros/vibrobed_node_main.cpp)
+  target_include_directories(vibrobed_node PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(vibrobed_node vibrobed_ros)
   target_compile_options(vibrobed_node PRIVATE ${VIBROBED_WARNINGS})
+endif()
 
-  # --- Headless command line: runs scenes, the ensemble, wavelength tests, analysis ---
-  file(GLOB VIBROBED_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
-  add_executable(vibrobed ${VIBROBED_CLI_SOURCES})
-  target_link_libraries(vibrobed vibrobed_ros vibrobed_scene vibrobed_core CLI11::CLI11 fmt::fmt TBB::tbb Threads::Threads)
-  target_compile_options(vibrobed PRIVATE ${VIBROBED_WARNINGS})
+# --- Headless command line: option parsing, one call into the experiment layer each ---
+file(GLOB VIBROBED_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+add_executable(vibrobed ${VIBROBED_CLI_SOURCES})
+target_link_libraries(vibrobed vibrobed_experiment CLI11::CLI11 fmt::fmt)
+target_compile_options(vibrobed PRIVATE ${VIBROBED_WARNINGS})
+if(VIBROBED_WITH_ROS)
+  target_link_libraries(vibrobed vibrobed_bag)
+  target_compile_definitions(vibrobed PRIVATE VIBROBED_WITH_BAG=1)
   # `vibrobed` on the PATH after sourcing devel/setup.bash
   set_target_properties(vibrobed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/bin)
 
-  install(TARGETS vibrobed_core vibrobed_scene vibrobed_ros
+  install(TARGETS vibrobed_core vibrobed_scene vibrobed_experiment vibrobed_ros vibrobed_bag
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
   install(TARGETS vibrobed_node vibrobed RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(DIRECTORY include/vibrobed/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
   install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+  catkin_install_python(PROGRAMS scripts/figures.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+else()
+  install(TARGETS vibrobed RUNTIME DESTINATION bin)
 endif()
 
-# --- Benchmarks (Google Benchmark): print figures, never part of the test suite ---
-find_package(benchmark QUIET)
-if(benchmark_FOUND)
-  file(GLOB VIBROBED_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
-  if(VIBROBED_BENCH_SOURCES)
-    add_executable(vibrobed_bench ${VIBROBED_BENCH_SOURCES})
+# --- Tests and benchmarks ---
+# Each test/<module>/ directory of *_test.cpp files is one GoogleTest binary. With ROS they go
+# through catkin (results in build/test_results, only with CATKIN_ENABLE_TESTING); without ROS
+# (-DVIBROBED_WITH_ROS=OFF) they are plain ctest tests. `cmake --build B --target tests` builds
+# them in both. Benchmarks (Google Benchmark) print figures and are never part of the suite.
+set(VIBROBED_TEST_MODULES core analysis io experiment)
+
+function(vibrobed_configure_unit_test target)
+  target_link_libraries(${target} vibrobed_experiment vibrobed_scene vibrobed_core GTest::gtest_main)
+  target_compile_definitions(${target} PRIVATE VIBROBED_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  if(rapidcheck_FOUND)
+    target_link_libraries(${target} rapidcheck)
+    target_compile_definitions(${target} PRIVATE VIBROBED_HAVE_RAPIDCHECK=1)
+  endif()
+endfunction()
+
+function(vibrobed_add_benchmarks)
+  file(GLOB sources CONFIGURE_DEPENDS bench/*.cpp)
+  if(benchmark_FOUND AND sources)
+    add_executable(vibrobed_bench ${sources})
     target_link_libraries(vibrobed_bench vibrobed_scene vibrobed_core benchmark::benchmark)
   endif()
-endif()
+endfunction()
 
-# --- Tests ---
-# Each test/<module>/ directory of *_test.cpp files is one GoogleTest binary. With ROS they go
-# through catkin (results in build/test_results); without ROS (-DVIBROBED_WITH_ROS=OFF) they
-# are plain ctest tests, for quick work on the core.
-set(VIBROBED_CORE_TESTS OFF)
 if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
-  set(VIBROBED_CORE_TESTS ON)
-elseif(NOT VIBROBED_WITH_ROS)
-  enable_testing()
-  set(VIBROBED_CORE_TESTS ON)
-endif()
-if(VIBROBED_CORE_TESTS)
   find_package(GTest REQUIRED)
   find_package(rapidcheck QUIET)
-  foreach(module core analysis io)
+  find_package(benchmark QUIET)
+  find_package(rostest REQUIRED)
+  vibrobed_add_benchmarks()
+  foreach(module ${VIBROBED_TEST_MODULES})
     file(GLOB tests CONFIGURE_DEPENDS test/${module}/*_test.cpp)
     if(tests)
-      if(VIBROBED_WITH_ROS)
-        catkin_add_gtest(${module}_tests ${tests} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-      else()
-        add_executable(${module}_tests ${tests})
-        add_test(NAME ${module}_tests COMMAND ${module}_tests WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-      endif()
-      target_link_libraries(${module}_tests vibrobed_scene vibrobed_core GTest::gtest_main)
-      target_compile_definitions(${module}_tests PRIVATE VIBROBED_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-      if(rapidcheck_FOUND)
-        target_link_libraries(${module}_tests rapidcheck)
-        target_compile_definitions(${module}_tests PRIVATE VIBROBED_HAVE_RAPIDCHECK=1)
-      endif()
+      catkin_add_gtest(${module}_tests ${tests} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+      vibrobed_configure_unit_test(${module}_tests)
     endif()
   endforeach()
-endif()
 
-if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
-  find_package(rostest REQUIRED)
-  # ROS-side gtests (bag I/O, converters) linking the ROS layer.
+  # ROS-side gtests (converters) linking the ROS layer.
   file(GLOB ros_unit_tests CONFIGURE_DEPENDS test/ros/*_test.cpp)
   if(ros_unit_tests)
     catkin_add_gtest(ros_unit_tests ${ros_unit_tests})
+    target_include_directories(ros_unit_tests PRIVATE ${catkin_INCLUDE_DIRS})
     target_link_libraries(ros_unit_tests vibrobed_ros GTest::gtest_main)
   endif()
 
@@ -143,6 +178,7 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
   foreach(src ${ros_test_nodes})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} EXCLUDE_FROM_ALL ${src})
+    target_include_directories(${name} PRIVATE ${catkin_INCLUDE_DIRS})
     target_link_libraries(${name} vibrobed_ros ${catkin_LIBRARIES} ${GTEST_LIBRARIES} GTest::gtest Threads::Threads)
     add_dependencies(tests ${name})
   endforeach()
@@ -154,9 +190,28 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
     add_test(NAME cli_${name} COMMAND bash ${t} $<TARGET_FILE:vibrobed> ${CMAKE_CURRENT_BINARY_DIR}/cli_test_${name}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   endforeach()
+  add_test(NAME layering_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layers.sh ${CMAKE_BINARY_DIR})
 
   file(GLOB ros_tests CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ros_tests})
     add_rostest(${t} DEPENDENCIES vibrobed_node vibrobed)
   endforeach()
+elseif(NOT VIBROBED_WITH_ROS)
+  #catkin_lint: skip
+  enable_testing()
+  find_package(GTest REQUIRED)
+  find_package(rapidcheck QUIET)
+  find_package(benchmark QUIET)
+  vibrobed_add_benchmarks()
+  add_custom_target(tests)
+  foreach(module ${VIBROBED_TEST_MODULES})
+    file(GLOB tests CONFIGURE_DEPENDS test/${module}/*_test.cpp)
+    if(tests)
+      add_executable(${module}_tests EXCLUDE_FROM_ALL ${tests})
+      vibrobed_configure_unit_test(${module}_tests)
+      add_dependencies(tests ${module}_tests)
+      add_test(NAME ${module}_tests COMMAND ${module}_tests WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+    endif()
+  endforeach()
+  add_test(NAME layering_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layers.sh ${CMAKE_BINARY_DIR})
 endif()

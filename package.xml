@@ -27,6 +27,7 @@
   <depend>yaml-cpp</depend>
   <depend>fmt</depend>
   <depend>tbb</depend>
+  <depend>libssl-dev</depend>
   <build_depend>cli11</build_depend>
 
   <exec_depend>roslaunch</exec_depend>

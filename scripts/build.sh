@@ -1,7 +1,7 @@
 #!/bin/bash
 # Configures and builds vibrobed (Release) into ./build-release, with the devel space in
 # build-release/devel (not ./build: rosrun ignores executables below <package>/build/).
-# Usage: scripts/build.sh [extra cmake args]
+# Usage: bash scripts/build.sh [extra cmake args]
 set -eo pipefail
 cd "$(dirname "$0")/.."
 export PATH=/usr/bin:/bin:$PATH   # Debian's python3 (catkin_pkg, empy), not a pyenv one

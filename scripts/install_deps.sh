@@ -1,6 +1,6 @@
 #!/bin/bash
 # Installs exactly the Debian 12 packages vibrobed needs (idempotent).
-# Usage (as root): scripts/install_deps.sh [--with-rviz]
+# Usage (as root): bash scripts/install_deps.sh [--with-rviz]
 set -eo pipefail
 
 PKGS=(
@@ -12,7 +12,7 @@ PKGS=(
   python3-geometry-msgs python3-visualization-msgs python3-std-srvs
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   librosbag-dev python3-rosbag librostest-dev python3-rostest
-  libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev libtbb-dev
+  libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev libtbb-dev libssl-dev
   libgtest-dev libbenchmark-dev librapidcheck-dev
   python3-matplotlib python3-numpy
   clang-format

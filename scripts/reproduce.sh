@@ -8,8 +8,8 @@
 #   4. the figures (PNG) from the CSVs;
 #   5. the sensitivity checks quoted in docs/reproduction.md (fit window, bottom-height window,
 #      diameter range of the law, collapse model, ceiling), on reduced ensembles.
-# Usage: scripts/reproduce.sh [BUILD_DIR (build-repro)] [RUNS_DIR (/work/runs)] [STEPS (all: "1 2 3 4 5")]
-#        VIBROBED=/path/to/vibrobed scripts/reproduce.sh ...   (use that binary, do not build)
+# Usage: bash scripts/reproduce.sh [BUILD_DIR (build-repro)] [RUNS_DIR (/work/runs)] [STEPS (all: "1 2 3 4 5")]
+#        VIBROBED=/path/to/vibrobed bash scripts/reproduce.sh ...   (use that binary, do not build)
 # The bags stay in RUNS_DIR (out of git); the CSVs and reports go to docs/results/, the figures
 # to docs/images/. Every command is timed with /usr/bin/time -v (log files next to the outputs).
 # A trial stopped by the collapse watchdog is listed in RUNS_DIR/.../failures.txt and makes

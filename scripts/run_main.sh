@@ -1,7 +1,7 @@
 #!/bin/bash
 # The main job: installs what is needed, builds, and starts the node on the paper's main
 # scene through roslaunch (which starts its own master). Headless by default.
-# Usage: scripts/run_main.sh [rviz:=true] [duration:=SECONDS] [record:=true bag:=FILE] [seed:=N] ...
+# Usage: bash scripts/run_main.sh [rviz:=true] [duration:=SECONDS] [record:=true bag:=FILE] [seed:=N] ...
 # Any roslaunch argument of launch/vibrobed.launch can be given. Ctrl-C stops everything.
 set -eo pipefail
 cd "$(dirname "$0")/.."

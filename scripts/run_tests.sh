@@ -1,12 +1,33 @@
 #!/bin/bash
-# Installs what is needed, builds, and runs every test (GoogleTest and rostest).
+# Installs what is needed, builds, and runs every test (GoogleTest, rostest, end-to-end), in the
+# ROS build (build-release) and in the build without ROS (build-noros: core, analysis, io, the
+# experiment layer and the `vibrobed` command line), and checks the package with catkin_lint.
 # Exits non-zero when any test fails or errors.
+# Usage: bash scripts/run_tests.sh   (VIBROBED_SKIP_NOROS=1: the ROS build only)
 set -eo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 bash scripts/install_deps.sh
-bash scripts/build.sh
 export PATH=/usr/bin:/bin:$PATH
+status=0
+
+# catkin's conventions: -W1 must report nothing.
+echo "run_tests: catkin_lint -W1"
+lint=$(catkin_lint -W1 . 2>&1 | grep -v "rosdep" || true)
+echo "$lint"
+echo "$lint" | grep -q "found 0 problems" || { echo "run_tests: catkin_lint found problems"; status=1; }
+
+# --- the build without ROS (quick: its own unit tests, the layering check, a CLI smoke test) ---
+if [ "${VIBROBED_SKIP_NOROS:-0}" != 1 ]; then
+  echo "run_tests: build without ROS (build-noros)"
+  VIBROBED_BUILD_DIR=build-noros bash scripts/build.sh -DVIBROBED_WITH_ROS=OFF
+  cmake --build build-noros --target experiment_tests -- -j"$(nproc)"
+  (cd build-noros && ctest --output-on-failure -R "experiment_tests|layering_check" --timeout 900) || status=$?
+  bash test/cli/noros_smoke.sh build-noros/vibrobed build-noros/cli_smoke || status=$?
+fi
+
+# --- the ROS build: everything ---
+bash scripts/build.sh
 export ROS_HOME=$ROOT/build-release/ros_home
 mkdir -p "$ROS_HOME"
 cmake --build build-release --target tests -- -j"$(nproc)"
@@ -14,7 +35,6 @@ cmake --build build-release --target tests -- -j"$(nproc)"
 source build-release/devel/setup.bash
 rm -rf build-release/test_results
 cd build-release
-status=0
 ctest --output-on-failure -j2 --timeout 900 || status=$?
 # catkin's own verdict over the result files (a rostest counts twice: rostest-*.xml and rosunit-*.xml)
 catkin_test_results test_results || status=$?

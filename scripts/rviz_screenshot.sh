@@ -2,7 +2,7 @@
 # Takes a picture of rviz showing the bed, headless: starts launch/vibrobed.launch with
 # rviz:=true under xvfb-run, waits, grabs the X screen, stops everything.
 #
-#   scripts/rviz_screenshot.sh [OUTPUT.png] [WAIT_S] [extra roslaunch args...]
+#   bash scripts/rviz_screenshot.sh [OUTPUT.png] [WAIT_S] [extra roslaunch args...]
 #
 # Defaults: docs/images/rviz.png, 20 s of wall time after the start (the main experiment's
 # intruder is inserted at t0 = 0.6 s). Needs a built workspace (VIBROBED_DEVEL, default

@@ -6,7 +6,7 @@
 # Exits non-zero when a test fails or a sanitizer reports an error. Took about 11 minutes on
 # 2 cores (5 of them building) with the watchdog at 2000, when the resting-bed test alone took
 # 4 (docs/tradeoff.md); with the default 500 that test stops within a second of Release time.
-# Usage: scripts/sanitize.sh [extra gtest args for core_tests]
+# Usage: bash scripts/sanitize.sh [extra gtest args for core_tests]
 #   VIBROBED_ASAN_BUILD_DIR (default build-asan), VIBROBED_TEST_TIME_SCALE (default 40: the
 #   extremes' wall-clock safety net is scaled by it, Debug + ASan is 10-40x slower).
 set -eo pipefail

@@ -4,8 +4,17 @@
 #include <exception>
 
 #include "commands.hpp"
+#include "parse.hpp"
+
+#ifdef VIBROBED_WITH_BAG
+#include "vibrobed/bag/bag_trajectory.hpp"
+#endif
 
 int main(int argc, char** argv) {
+#ifdef VIBROBED_WITH_BAG
+  vibrobed::bag::register_bag_backend();  // before the options: --format lists the backends
+#endif
+  vibrobed::cli::set_command_line(argc, argv);
   CLI::App app{"vibrobed: event-driven simulation of a vibrofluidized granular bed"};
   app.require_subcommand(1);
   vibrobed::cli::register_run(app);

@@ -92,7 +92,7 @@ constexpr double kGravity_mps2 = 9.8;
 
 /// Order-of-magnitude reference only: the dispersion relation of vibrated granular layers
 /// as usually quoted from Umbanhowar and Swinney's 3D experiments, lambda / H = 1.0 + 1.1
-/// f*^-1.32 with f* = f sqrt(H / g), H the layer depth. DESIGN.md quotes the form from memory
+/// f*^-1.32 with f* = f sqrt(H / g), H the layer depth. docs/design.md (section 5): the form is from memory
 /// (not verified against the source) and the paper's 2D simulations are not 3D experiments.
 double reference_wavelength_m(double f_hz, double layer_depth_m, double g_mps2 = kGravity_mps2);
 

@@ -1,4 +1,4 @@
-#include "run_summary.hpp"
+#include "vibrobed/experiment/run_summary.hpp"
 
 #include <fmt/format.h>
 
@@ -7,7 +7,9 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace vibrobed::cli {
+#include "vibrobed/experiment/sampling.hpp"
+
+namespace vibrobed::experiment {
 
 RunSummary run_scene(const Scene& scene, double duration_s) {
   RunSummary s;
@@ -35,26 +37,84 @@ void fill_from_engine(RunSummary& s, const Engine& engine, double wall_time_s) {
   s.num_disks = engine.num_disks();
 }
 
-std::vector<double> parse_list(const std::string& text, const std::string& option) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (item.empty() || used != item.size() || !std::isfinite(v) || v <= 0.0)
-      throw std::invalid_argument(fmt::format(
-          "--{}: '{}' is not a positive number (expected a comma-separated list like 1,2,4,8)",
-          option, item));
-    out.push_back(v);
+namespace {
+analysis::DiskSnapshot to_snapshot(const DiskState& d) {
+  return {d.position_m.x(), d.position_m.y(), d.radius_m};
+}
+}  // namespace
+
+RunSummary run_with_trajectory(const Scene& scene, double duration_s, double snapshot_every_s,
+                               std::vector<analysis::TrajectoryFrame>& frames,
+                               double& inserted_at_s) {
+  RunSummary s;
+  s.scene_name = scene.name;
+  s.seed = scene.seed;
+  const SampleSchedule every(0.0, duration_s, 1.0 / scene.intruder_rate_hz);
+  std::vector<std::pair<double, bool>> instants;
+  if (snapshot_every_s > 0) {
+    instants = merge_marked(every, SampleSchedule(0.0, duration_s, snapshot_every_s));
+  } else {
+    for (long k = 0; k < every.count(); ++k) instants.emplace_back(every.at(k), false);
   }
-  if (out.empty()) throw std::invalid_argument(fmt::format("--{}: empty list", option));
-  return out;
+  const auto t0 = std::chrono::steady_clock::now();
+  Engine engine(scene);
+  try {
+    for (const auto& [t, with_granules] : instants) {
+      engine.advance_to(t);
+      analysis::TrajectoryFrame f;
+      f.t_s = engine.time();
+      f.floor_y_m = engine.floor_y(engine.time());
+      const std::optional<std::size_t> intruder = engine.intruder_index();
+      if (intruder) f.intruder = to_snapshot(engine.disk(*intruder));
+      if (with_granules) {
+        for (std::size_t i = 0; i < engine.num_disks(); ++i)
+          if (!intruder || i != *intruder) f.granules.push_back(to_snapshot(engine.disk(i)));
+      }
+      frames.push_back(std::move(f));
+    }
+  } catch (const CollapseError& e) {
+    s.completed = false;
+    s.error = e.what();
+  }
+  fill_from_engine(s, engine,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  inserted_at_s = engine.intruder_index() ? engine.intruder_inserted_at_s() : std::nan("");
+  return s;
+}
+
+CheckedRun run_with_checks(const Scene& scene, double duration_s, double check_every_s) {
+  CheckedRun c;
+  const SampleSchedule checks(0.0, duration_s, check_every_s);
+  const auto t0 = std::chrono::steady_clock::now();
+  Engine engine(scene);
+  c.tolerance_m = 1e-9 * scene.granule_diameter_m;
+  try {
+    // Check instants every check_every_s from check_every_s on, and at the end.
+    for (long k = 1;; ++k) {
+      const double t = std::min(duration_s, k < checks.count() ? checks.at(k) : duration_s);
+      engine.advance_to(t);
+      const InvariantReport r = engine.check_invariants();
+      ++c.checks;
+      if (!r.ok(c.tolerance_m) && c.ok) {
+        c.ok = false;
+        fmt::print(stderr,
+                   "run: invariant violated at t = {} s: overlap {:.3g} m, below floor {:.3g} "
+                   "m, above ceiling {:.3g} m, outside walls {:.3g} m, non-finite {}\n",
+                   t, r.max_overlap_m, r.max_below_floor_m, r.max_above_ceiling_m,
+                   r.max_outside_walls_m, r.non_finite);
+      }
+      c.worst.merge(r);
+      if (!(t < duration_s)) break;
+    }
+  } catch (const CollapseError& e) {
+    c.summary.completed = false;
+    c.summary.error = e.what();
+  }
+  fill_from_engine(c.summary, engine,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  c.summary.scene_name = scene.name;
+  c.summary.seed = scene.seed;
+  return c;
 }
 
 namespace {
@@ -115,4 +175,4 @@ std::string to_json(const RunSummary& s) {
       s.stats.restitution_clamps, s.kinetic_energy_J, s.energy_balance_error_J);
 }
 
-}  // namespace vibrobed::cli
+}  // namespace vibrobed::experiment

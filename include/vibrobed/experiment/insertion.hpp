@@ -1,0 +1,13 @@
+// Insert-and-wait: the intruder is requested for the scene's insertion time, but the engine
+// waits while its spot is occupied, so a study advances until the insertion has happened.
+#pragma once
+
+#include "vibrobed/core/engine.hpp"
+
+namespace vibrobed::experiment {
+
+/// Advances to the scene's intruder.insert_time_s, then in steps of poll_s until the intruder
+/// is in, never past end_s. Returns whether it was inserted (engine.intruder_index() set).
+bool insert_and_wait(Engine& engine, double end_s, double poll_s = 1e-3);
+
+}  // namespace vibrobed::experiment

@@ -1,0 +1,92 @@
+// Trajectory storage behind a small interface. A study hands a finished trial (its header and
+// the intruder's samples) to a TrajectoryWriter; `vibrobed analyze` reads files back through a
+// TrajectoryReader. Backends register themselves by name (the rosbag backend, in the ROS build:
+// vibrobed/bag/bag_trajectory.hpp); the experiment layer itself knows no file format.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vibrobed/core/engine.hpp"
+
+namespace vibrobed::experiment {
+
+/// The intruder's state at one instant: the fields of the node's ~intruder/state message,
+/// on the simulated clock. Frame "bed": x along the floor from the left wall / periodic seam,
+/// y up from the floor's mean height.
+struct IntruderSample {
+  double t_s = 0.0;      ///< simulated time of the sample [s]
+  bool present = false;  ///< false before the insertion (every other field then zero)
+  std::uint32_t trial = 0;
+  double x_m = 0.0;            ///< wrapped into [0, W)
+  double x_unwrapped_m = 0.0;  ///< periodic images unwrapped
+  double y_m = 0.0;
+  double vx_mps = 0.0, vy_mps = 0.0;
+  double theta_rad = 0.0, omega_radps = 0.0;
+  double diameter_ratio = 0.0;   ///< d_I / d0
+  double mass_ratio = 0.0;       ///< m_I / m0
+  double bottom_height_m = 0.0;  ///< y - d_I / 2
+  double inserted_at_s = 0.0;    ///< simulated time of the insertion [s]
+};
+
+/// The intruder's sample at engine.time() (the same numbers as the node's message).
+IntruderSample intruder_sample(const Engine& engine, std::uint32_t trial);
+
+/// One trial as stored: what made it and the intruder's samples in time order.
+struct TrialRecord {
+  std::string scene_file;      ///< the base scene's file, as given
+  std::string scene_yaml;      ///< the effective scene (io::scene_to_yaml)
+  std::uint64_t seed = 0;      ///< the trial's engine seed
+  double inserted_at_s = 0.0;  ///< stamp of the run description
+  std::vector<IntruderSample> samples;
+};
+
+/// What a reader finds in one file. A node's recording may hold several insertions (after
+/// resets) and samples with present = false.
+struct TrajectoryFile {
+  bool has_scene = false;
+  std::string scene_yaml;  ///< the first run description's scene
+  std::vector<IntruderSample> samples;
+};
+
+/// Writes one trial per file, atomically: after write() returns, `path` is complete; when it
+/// throws, `path` is untouched (no partial file left under that name).
+class TrajectoryWriter {
+ public:
+  virtual ~TrajectoryWriter() = default;
+  virtual void write(const std::filesystem::path& path, const TrialRecord& trial) = 0;
+};
+
+/// Reads a file written by the backend's writer (or the node). Throws std::runtime_error with
+/// "<path>: ..." when the file cannot be read or holds no intruder samples.
+class TrajectoryReader {
+ public:
+  virtual ~TrajectoryReader() = default;
+  virtual TrajectoryFile read(const std::filesystem::path& path) = 0;
+};
+
+/// A storage format: its name for --format, the file extension and the factories.
+/// Writers and readers are used by one thread each; a backend serialises what its library
+/// needs serialised.
+struct StorageBackend {
+  std::string name;       ///< "bag", "h5md"
+  std::string extension;  ///< with the dot: ".bag"
+  std::string description;
+  std::function<std::unique_ptr<TrajectoryWriter>()> make_writer;
+  std::function<std::unique_ptr<TrajectoryReader>()> make_reader;
+};
+
+/// Registers (or replaces) a backend under backend.name.
+void register_backend(StorageBackend backend);
+/// The backend called `name`; throws std::invalid_argument naming the formats this build has.
+const StorageBackend& backend(const std::string& name);
+/// The backend whose extension `path` has, or nullptr.
+const StorageBackend* backend_for_file(const std::filesystem::path& path);
+/// Names of the registered backends, sorted ("bag, h5md").
+std::vector<std::string> backend_names();
+
+}  // namespace vibrobed::experiment

@@ -1,0 +1,146 @@
+#include "vibrobed/bag/bag_trajectory.hpp"
+
+#include <fmt/core.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+
+#include <mutex>
+#include <set>
+#include <stdexcept>
+
+#include "vibrobed/IntruderState.h"
+#include "vibrobed/RunInfo.h"
+#include "vibrobed/ros/converters.hpp"
+
+namespace fs = std::filesystem;
+
+namespace vibrobed::bag {
+
+namespace {
+
+using experiment::IntruderSample;
+
+// rosbag loads its encryptor plugin through class_loader on every open, which is not
+// thread-safe: bags are opened and closed one at a time, the whole life of a Bag under it.
+std::mutex& bag_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+IntruderState to_message(const IntruderSample& s) {
+  IntruderState msg;
+  msg.header.frame_id = kBedFrame;
+  msg.header.stamp = to_ros_time(s.t_s);
+  msg.present = s.present;
+  msg.trial = s.trial;
+  if (!s.present) return msg;
+  msg.x_m = s.x_m;
+  msg.x_unwrapped_m = s.x_unwrapped_m;
+  msg.y_m = s.y_m;
+  msg.vx_mps = s.vx_mps;
+  msg.vy_mps = s.vy_mps;
+  msg.theta_rad = s.theta_rad;
+  msg.omega_radps = s.omega_radps;
+  msg.diameter_ratio = s.diameter_ratio;
+  msg.mass_ratio = s.mass_ratio;
+  msg.bottom_height_m = s.bottom_height_m;
+  msg.inserted_at_s = s.inserted_at_s;
+  return msg;
+}
+
+IntruderSample from_message(const IntruderState& m) {
+  IntruderSample s;
+  s.t_s = m.header.stamp.toSec();
+  s.present = m.present;
+  s.trial = m.trial;
+  s.x_m = m.x_m;
+  s.x_unwrapped_m = m.x_unwrapped_m;
+  s.y_m = m.y_m;
+  s.vx_mps = m.vx_mps;
+  s.vy_mps = m.vy_mps;
+  s.theta_rad = m.theta_rad;
+  s.omega_radps = m.omega_radps;
+  s.diameter_ratio = m.diameter_ratio;
+  s.mass_ratio = m.mass_ratio;
+  s.bottom_height_m = m.bottom_height_m;
+  s.inserted_at_s = m.inserted_at_s;
+  return s;
+}
+
+class BagWriter : public experiment::TrajectoryWriter {
+ public:
+  void write(const fs::path& path, const experiment::TrialRecord& trial) override {
+    const fs::path tmp = path.string() + ".tmp";
+    {
+      std::lock_guard<std::mutex> lock(bag_mutex());
+      rosbag::Bag bag(tmp.string(), rosbag::bagmode::Write);
+      const ros::Time t_ins = to_ros_time(trial.inserted_at_s);
+      bag.write("/vibrobed/run_info", t_ins,
+                make_run_info(trial.scene_file, trial.scene_yaml, trial.seed, t_ins));
+      for (const IntruderSample& s : trial.samples) {
+        const IntruderState msg = to_message(s);
+        bag.write("/vibrobed/intruder/state", msg.header.stamp, msg);
+      }
+      bag.close();
+    }
+    fs::rename(tmp, path);
+  }
+};
+
+class BagReader : public experiment::TrajectoryReader {
+ public:
+  experiment::TrajectoryFile read(const fs::path& path) override {
+    experiment::TrajectoryFile out;
+    try {
+      rosbag::Bag bag;
+      bag.open(path.string(), rosbag::bagmode::Read);
+      {
+        rosbag::View run_info(bag, rosbag::TypeQuery("vibrobed/RunInfo"));
+        for (const rosbag::MessageInstance& m : run_info) {
+          if (auto ri = m.instantiate<vibrobed::RunInfo>()) {
+            out.has_scene = true;
+            out.scene_yaml = ri->scene_yaml;
+            break;
+          }
+        }
+      }
+      rosbag::View view(bag, rosbag::TypeQuery("vibrobed/IntruderState"));
+      if (view.size() == 0) {
+        rosbag::View all(bag);
+        std::set<std::string> topics;
+        for (const rosbag::ConnectionInfo* c : all.getConnections())
+          topics.insert(c->topic + " (" + c->datatype + ")");
+        std::string list;
+        for (const std::string& t : topics) list += (list.empty() ? "" : ", ") + t;
+        throw std::runtime_error(fmt::format("{}: no vibrobed/IntruderState messages (topics: {})",
+                                             path.string(), list.empty() ? "none" : list));
+      }
+      for (const rosbag::MessageInstance& m : view)
+        if (const auto s = m.instantiate<vibrobed::IntruderState>())
+          out.samples.push_back(from_message(*s));
+      bag.close();
+    } catch (const rosbag::BagException& e) {
+      throw std::runtime_error(fmt::format("{}: cannot read bag: {}", path.string(), e.what()));
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+experiment::StorageBackend bag_backend() {
+  experiment::StorageBackend b;
+  b.name = "bag";
+  b.extension = ".bag";
+  b.description = "rosbag, the node's topics and types";
+  b.make_writer = [] { return std::make_unique<BagWriter>(); };
+  b.make_reader = [] { return std::make_unique<BagReader>(); };
+  return b;
+}
+
+void register_bag_backend() {
+  ros::Time::init();
+  experiment::register_backend(bag_backend());
+}
+
+}  // namespace vibrobed::bag

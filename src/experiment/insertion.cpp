@@ -1,0 +1,14 @@
+#include "vibrobed/experiment/insertion.hpp"
+
+#include <algorithm>
+
+namespace vibrobed::experiment {
+
+bool insert_and_wait(Engine& engine, double end_s, double poll_s) {
+  engine.advance_to(std::min(engine.scene().intruder.insert_time_s, end_s));
+  while (!engine.intruder_index() && engine.time() < end_s)
+    engine.advance_to(std::min(engine.time() + poll_s, end_s));
+  return engine.intruder_index().has_value();
+}
+
+}  // namespace vibrobed::experiment
