@@ -124,7 +124,7 @@ run_layer() {
       cli:*) sed -n 's/^@@FAILED //p' "$log" | while read -r t; do
           echo "$t ($(grep -m1 -o 'FAIL: .*' "$log" | cut -c7- | cut -c1-90))"
         done ;;
-      *) grep -o '^\[  FAILED  \] [^ ,]*' "$log" | sed 's/^\[  FAILED  \] //' | sort -u ;;
+      *) grep -o '^\[  FAILED  \] [A-Za-z_][^ ,]*' "$log" | sed 's/^\[  FAILED  \] //' | sort -u ;;
     esac
     [ "$rc" = 124 ] && echo "(timed out)"
   fi
