@@ -218,6 +218,9 @@ TEST_F(ManifestTest, ASecondProcessRefusesOrWaitsForTheLock) {
   child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
+    // A forked child shares the parent's open lock file (flock belongs to the open file
+    // description): close the inherited descriptors, or the child would hold the lock it waits for.
+    for (int fd = 3; fd < 1024; ++fd) ::close(fd);
     FolderLock second(out_, true);
     _exit(0);
   }
