@@ -55,6 +55,16 @@ void run(benchmark::State& state, Scene scene, double warmup_s, double slice_s) 
 void BM_MainScene(benchmark::State& state) { run(state, Scene{}, 0.7, 0.1); }
 void BM_MainSceneNoIntruder(benchmark::State& state) { run(state, bed(180, true), 0.3, 0.1); }
 void BM_WavelengthScene(benchmark::State& state) { run(state, bed(600, false), 0.3, 0.05); }
+// A bed at rest on a still floor (Gamma = 0) and on a floor below g (Gamma = 0.5): the cost
+// of staying at rest with the default collapse treatment (issue 9; docs/engine.md).
+Scene resting(double gamma) {
+  Scene s = bed(180, true);
+  s.gamma = gamma;
+  return s;
+}
+void BM_RestingBed(benchmark::State& state) {
+  run(state, resting(static_cast<double>(state.range(0)) / 10.0), 0.3, 0.01);
+}
 void BM_WideBed(benchmark::State& state) { run(state, bed(static_cast<int>(state.range(0)), true), 0.3, 0.01); }
 // The first landing of the initial lattice (t = 0.05-0.25 s), the costliest stretch.
 void BM_FirstLanding(benchmark::State& state) {
@@ -100,6 +110,7 @@ BENCHMARK(BM_MainScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTim
 BENCHMARK(BM_MainSceneNoIntruder)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_WavelengthScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_WideBed)->Arg(2400)->Arg(9600)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_RestingBed)->Arg(0)->Arg(5)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_FirstLanding)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 BENCHMARK_MAIN();

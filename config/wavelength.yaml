@@ -44,26 +44,27 @@ container:
 vibration:
   # Floor motion, Eq. 6: y_f(t) = -Gamma g (2 pi f)^-2 cos(2 pi f t); amplitude
   # A = Gamma g / (2 pi f)^2 (about 8.9 mm = 5.96 d0 here).
-  # f: vibration frequency [Hz]. Default: 10 (paper). Allowed: > 0.
+  # f: vibration frequency [Hz]. Default: 10 (paper). Allowed: [1, 500]
+  # (the carried range, include/vibrobed/core/limits.hpp; also for live changes).
   frequency_hz: 10
   # Gamma: dimensionless peak floor acceleration, A (2 pi f)^2 / g [-]. Default: 3.6 (paper).
-  # Allowed: >= 0 (0: the floor does not move).
+  # Allowed: [0, 20] (0: the floor does not move).
   gamma: 3.6
-  # g: gravitational acceleration, along -y [m/s^2]. Default: 9.8 (paper). Allowed: >= 0
+  # g: gravitational acceleration, along -y [m/s^2]. Default: 9.8 (paper). Allowed: [0, 100]
   # (0: no gravity, the floor then stands still whatever gamma; used by the hard-disk gas test).
   gravity_mps2: 9.8
 
 granule:
   # N: number of granules (one of them becomes the intruder). Default: 180 (the paper's main
   # experiment); the wavelength tests: 600.
-  # Allowed: integer in [1, 1000000] that fits the initial lattice: columns =
+  # Allowed: integer in [1, 100000] that fits the initial lattice: columns =
   # floor(width_d0 / lattice_spacing_d0), rows = ceil(N / columns), and the top row must stay
   # below the ceiling (first row centre at A + d0).
   count: 600
-  # d0: granule diameter [m]. Default: 1.5e-3 (paper). Allowed: > 0.
+  # d0: granule diameter [m]. Default: 1.5e-3 (paper). Allowed: [1e-6, 1].
   diameter_m: 1.5e-3
   # m0: granule mass [kg]. Default: 1.0e-5 (not in the paper; only mass ratios matter).
-  # Allowed: > 0.
+  # Allowed: [1e-12, 1000].
   mass_kg: 1.0e-5
   # q in the moment of inertia I = q m a^2, a = radius [-]. Default: 0.5 (uniform disk).
   # Allowed: (0, 1].
@@ -82,10 +83,10 @@ initial:
 
 contact:
   # Collision parameters (paper Table I). For each kind of contact:
-  #   mu:    Coulomb friction coefficient [-]. Allowed: >= 0.
+  #   mu:    Coulomb friction coefficient [-]. Allowed: [0, 2].
   #   beta0: maximum tangential restitution [-]. Allowed: [-1, 1].
   #   e0:    slope of the normal restitution, Eq. 5: e(v) = 1 - e0 (v/v0)^0.2, clamped to
-  #          [0, 1] [-]. Allowed: >= 0; in [0, 1] with restitution: constant.
+  #          [0, 1] [-]. Allowed: [0, 1] (both restitution models).
   # Granule with granule. Defaults: mu 0.2, beta0 0.0, e0 0.4 (paper).
   granule_granule:
     mu: 0.2
@@ -124,15 +125,16 @@ collapse:
   # v_crit: collisions with a normal impact speed below this are elastic [m/s].
   # Default: 1e-6 (paper). Allowed: >= 0 (0 disables the rule).
   v_crit_mps: 1e-6
-  # t_c: TC model contact duration [s]. Default: 1e-5. Allowed: > 0 with model tc, >= 0
-  # (unused) with model vcrit.
-  tc_s: 1e-5
+  # t_c: TC model contact duration [s]. Default: 3e-6 (where the observables are the
+  # paper's rule's, docs/tradeoff.md). Allowed: > 0 with model tc, >= 0 (unused) with vcrit.
+  tc_s: 3e-6
   # Minimum normal rebound speed [m/s]: a collision whose rebound would be slower separates
   # at this speed (e_eff = max(e, v_rebound / v_impact); energy is added only below it). A bed
-  # pressed into a crystal on the floor (Gamma around 2, or 5) makes Zeno cascades that TC
-  # alone does not stop; 1e-2 carries them at about the main scene's cost (docs/engine.md).
-  # Default: 0 (off: closest to the paper). Allowed: >= 0.
-  v_rebound_mps: 0
+  # pressed into a crystal on the floor (Gamma around 2, or 5), resting on it (Gamma <= 1)
+  # or landing as a dense lattice makes Zeno cascades that TC alone does not stop; 1e-2
+  # carries every scene the validator accepts and moves no observable beyond its error
+  # (docs/engine.md, docs/tradeoff.md). Default: 1e-2. Allowed: [0, 1] (0: off).
+  v_rebound_mps: 1e-2
 
 intruder:
   # Insert an intruder. Default: false (the wavelength tests have none). The keys below are
@@ -143,11 +145,11 @@ intruder:
   # Allowed: >= 0.
   insert_time_s: 0.6
   # d_I / d0: intruder diameter [-]. Default: 15 (paper Fig. 1; the paper's grid is 1, 3,
-  # ..., 23). Allowed: > 0, and the intruder must fit the box: < container.width_d0, and
+  # ..., 23). Allowed: >= 0.1, and the intruder must fit the box: < container.width_d0, and
   # <= container.width_d0 - 1 with periodic_x.
   diameter_ratio: 15
   # m_I / m0: intruder mass [-]. Default: 1 (paper Fig. 1; the grid is 1, 2, 4, 8).
-  # Allowed: > 0.
+  # Allowed: [1e-3, 1e4] (the carried range).
   mass_ratio: 1
   # Intruder centre height above the mean floor position, in d0 [-], horizontally centred.
   # Default: 40 (paper). Allowed: > 0, with the intruder's bottom above the floor's highest
@@ -160,14 +162,15 @@ run:
   duration_s: 10.0
 
 numerics:
-  # A floor contact is declared when the gap is below this [m]. Default: 1e-12.
+  # A floor contact is declared when the gap is below this [m]. Default: 1e-14.
   # Allowed: (0, 1e-6].
-  floor_tolerance_m: 1e-12
-  # Collapse watchdog: the run stops with an error, instead of hanging, when more than this
-  # many events happen per disk within one millisecond of simulated time (a Zeno cascade)
-  # [-]. Default: 500 (the main scene's steady state is below 1; a bed resting on a still
-  # floor under TC sustains about 1200 and is stopped). Allowed: > 0.
-  max_events_per_disk_per_ms: 500
+  floor_tolerance_m: 1e-14
+  # Collapse watchdog: the run stops with an error, instead of hanging, when one disk takes
+  # part in more than this many events within one millisecond of simulated time (a Zeno
+  # cascade) [-]. Counted per disk, so it fires after a bounded number of events whatever N.
+  # Default: 20000 (the largest legitimate peak measured: 3840, a bed resting at Gamma = 1;
+  # the main scene: <= 200). Allowed: [1, 1e9].
+  max_events_per_disk_per_ms: 20000
 
 output:
   # Sampling rates of ~intruder/state and ~bed_state, in simulated time, so that what is

@@ -84,8 +84,12 @@ std::string to_text(const RunSummary& s) {
   out += fmt::format("stale calendar entries {}\n", e.stale);
   out += fmt::format("repairs            overlap {}, below floor {}, floor lifts {}\n",
                      s.stats.overlap_repairs, s.stats.below_floor_repairs, s.stats.floor_lifts);
-  out += fmt::format("collapse rule      v_crit {}, TC {}; restitution clamps {}\n",
-                     s.stats.vcrit_activations, s.stats.tc_activations, s.stats.restitution_clamps);
+  out += fmt::format(
+      "collapse rule      v_crit {}, TC {}, minimum rebound {}; restitution clamps {}\n",
+      s.stats.vcrit_activations, s.stats.tc_activations, s.stats.min_rebounds,
+      s.stats.restitution_clamps);
+  out += fmt::format("watchdog gauge     at most {} events of one disk within 1 ms\n",
+                     s.stats.max_disk_events_per_ms);
   out += fmt::format("final kinetic energy {:.6g} J (energy balance error {:.3g} J)\n",
                      s.kinetic_energy_J, s.energy_balance_error_J);
   return out;
@@ -105,14 +109,17 @@ std::string to_json(const RunSummary& s) {
       "\"events_per_wall_second\": {}, \"events_per_sim_second\": {{\"pair\": {}, \"floor\": {}, "
       "\"ceiling\": {}, \"wall\": {}, \"cell_crossing\": {}, \"other\": {}}}, \"stale\": {}, "
       "\"repairs\": {{\"overlap\": {}, \"below_floor\": {}, \"floor_lifts\": {}}}, "
-      "\"collapse\": {{\"vcrit\": {}, \"tc\": {}, \"restitution_clamps\": {}}}, "
+      "\"collapse\": {{\"vcrit\": {}, \"tc\": {}, \"min_rebound\": {}, \"restitution_clamps\": "
+      "{}}}, "
+      "\"max_disk_events_per_ms\": {}, "
       "\"kinetic_energy_J\": {}, \"energy_balance_error_J\": {}}}",
       s.scene_name, s.seed, s.num_disks, s.completed ? "true" : "false", err, t, s.wall_time_s,
       s.real_time_factor(), e.total(), s.events_per_wall_second(), per_s(e.pair, t),
       per_s(e.floor, t), per_s(e.ceiling, t), per_s(e.wall, t), per_s(e.cell_crossing, t),
       per_s(e.other, t), e.stale, s.stats.overlap_repairs, s.stats.below_floor_repairs,
-      s.stats.floor_lifts, s.stats.vcrit_activations, s.stats.tc_activations,
-      s.stats.restitution_clamps, s.kinetic_energy_J, s.energy_balance_error_J);
+      s.stats.floor_lifts, s.stats.vcrit_activations, s.stats.tc_activations, s.stats.min_rebounds,
+      s.stats.restitution_clamps, s.stats.max_disk_events_per_ms, s.kinetic_energy_J,
+      s.energy_balance_error_J);
 }
 
 }  // namespace vibrobed::cli

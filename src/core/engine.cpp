@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -9,6 +10,7 @@
 
 #include "vibrobed/core/event_prediction.hpp"
 #include "vibrobed/core/floor_root_finder.hpp"
+#include "vibrobed/core/limits.hpp"
 
 namespace vibrobed {
 
@@ -88,9 +90,7 @@ void Engine::init_common() {
 void Engine::finish_setup() {
   calendar_.reset(disks_.size());
   setup_grid();
-  window_limit_ = static_cast<std::uint64_t>(scene_.max_events_per_disk_per_ms *
-                                             static_cast<double>(disks_.size())) +
-                  1000;
+  watchdog_limit_ = scene_.max_events_per_disk_per_ms;
   energy0_J_ = kinetic_energy_J() + potential_energy_J();
   for (std::uint32_t i = 0; i < disks_.size(); ++i) predict(i);
   if (scene_.intruder.enabled) {
@@ -444,23 +444,49 @@ void Engine::count_event(EventType type) {
   }
 }
 
-void Engine::watchdog() {
-  if (now_ - window_start_s_ > 1e-3) {
-    window_start_s_ = now_;
-    window_events_ = 0;
-    return;
-  }
-  if (++window_events_ <= window_limit_) return;
+// The watchdog counts, for every disk, the events it takes part in within a 1 ms window of
+// simulated time that opens at its first event after the previous window closed. A Zeno
+// cascade has some disk in infinitely many events in finite time, so it trips after at most
+// limit x (disks in the cascade) events, whatever N: the wall time before it fires does not
+// grow with the bed. Counts and comparisons are in 64-bit integers against a double limit,
+// so no limit overflows (the validator bounds the key).
+void Engine::watchdog(std::uint32_t i, std::int32_t j) {
+  auto tick = [this](std::uint32_t k) {
+    Disk& d = disks_[k];
+    if (now_ - d.wd_start_s > 1e-3) {
+      d.wd_start_s = now_;
+      d.wd_events = 0;
+    }
+    ++d.wd_events;
+    if (d.wd_events > stats_.max_disk_events_per_ms) stats_.max_disk_events_per_ms = d.wd_events;
+    if (static_cast<double>(d.wd_events) > watchdog_limit_) report_collapse(k, d.wd_events);
+  };
+  tick(i);
+  if (j >= 0) tick(static_cast<std::uint32_t>(j));
+}
+
+void Engine::report_collapse(std::uint32_t i, std::uint64_t events) const {
   std::ostringstream msg;
-  msg << "event rate exploded (Zeno cascade) at t = " << now_ << " s: more than " << window_limit_
+  msg.precision(6);
+  const bool tc = scene_.collapse == CollapseModel::TC;
+  msg << "event rate exploded (Zeno cascade) at engine time t = " << now_ << " s: disk " << i
+      << " took part in " << events
       << " events within 1 ms of simulated time (numerics.max_events_per_disk_per_ms = "
-      << scene_.max_events_per_disk_per_ms << " x " << disks_.size()
-      << " disks); events so far: pair " << stats_.events.pair << ", floor " << stats_.events.floor
-      << ", wall " << stats_.events.wall << ", cell " << stats_.events.cell_crossing
-      << "; collapse model " << (scene_.collapse == CollapseModel::TC ? "tc" : "vcrit") << " ("
-      << (scene_.collapse == CollapseModel::TC ? "try collapse.v_rebound_mps: 1e-2"
-                                               : "try collapse.model: tc")
-      << ", see docs/engine.md)";
+      << scene_.max_events_per_disk_per_ms << "); events so far: pair " << stats_.events.pair
+      << ", floor " << stats_.events.floor << ", wall " << stats_.events.wall << ", cell "
+      << stats_.events.cell_crossing << "; collapse model " << (tc ? "tc" : "vcrit");
+  if (tc) msg << ", collapse.tc_s = " << scene_.tc_s;
+  msg << ", collapse.v_rebound_mps = " << scene_.v_rebound_mps << " (try ";
+  // Suggest only what is not set already (one step up from the current values).
+  if (!tc) {
+    msg << "collapse.model: tc";
+  } else if (scene_.v_rebound_mps < limits::kDefaultVReboundMps) {
+    msg << "collapse.v_rebound_mps: " << limits::kDefaultVReboundMps;
+  } else {
+    msg << "collapse.v_rebound_mps: " << 3.0 * scene_.v_rebound_mps
+        << " or numerics.max_events_per_disk_per_ms: " << 10.0 * scene_.max_events_per_disk_per_ms;
+  }
+  msg << "; see docs/engine.md)";
   throw CollapseError(msg.str());
 }
 
@@ -593,13 +619,15 @@ void Engine::process_disk_event(std::uint32_t i) {
       rec->before_j = disk(j);
     }
   }
+  const bool pair = d.ev_type == EventType::Pair;
+  const std::int32_t partner = d.ev_partner;
   if (!process_disk_event_body(i, rec)) return;  // stale: re-predicted only
   if (rec) {
     rec->after_i = disk(i);
     if (rec->j >= 0) rec->after_j = disk(static_cast<std::uint32_t>(rec->j));
     observer_(*rec);
   }
-  watchdog();
+  watchdog(i, pair ? partner : -1);
 }
 
 bool Engine::process_disk_event_body(std::uint32_t i, EventRecord* rec) {
@@ -736,10 +764,38 @@ VibrationChange Engine::request_vibration(double frequency_hz, double gamma, dou
     a = floor_.gamma(g_) * g_ / (omega * omega);
     if (g_ <= 0.0) a = floor_.amplitude_m;
   }
-  if (a + 0.5 * scene_.granule_diameter_m >= ceiling_)
-    throw std::invalid_argument("set_vibration: amplitude " + std::to_string(a) +
-                                " m reaches the ceiling (" + std::to_string(ceiling_) + " m)");
-  if (f > 1e5) throw std::invalid_argument("set_vibration: frequency_hz must be <= 1e5");
+  return schedule_vibration(f, a);
+}
+
+VibrationChange Engine::request_vibration_exact(double frequency_hz, double gamma) {
+  if (!std::isfinite(frequency_hz) || !std::isfinite(gamma))
+    throw std::invalid_argument("set_vibration: frequency and gamma must be finite numbers");
+  const double omega = 2.0 * kPi * frequency_hz;
+  return schedule_vibration(frequency_hz, g_ > 0.0 ? gamma * g_ / (omega * omega) : 0.0);
+}
+
+VibrationChange Engine::schedule_vibration(double f, double a) {
+  char buf[256];
+  if (!limits::kFrequencyHz.contains(f)) {
+    std::snprintf(buf, sizeof buf, "set_vibration: frequency_hz = %g: must be %s", f,
+                  limits::kFrequencyHz.text().c_str());
+    throw std::invalid_argument(buf);
+  }
+  const double omega = 2.0 * kPi * f;
+  const double gamma = g_ > 0.0 ? a * omega * omega / g_ : 0.0;
+  // A tiny margin for the round trip Gamma -> A -> Gamma at the range's ends.
+  if (!(gamma >= limits::kGamma.lo && gamma <= limits::kGamma.hi * (1.0 + 1e-12))) {
+    std::snprintf(buf, sizeof buf, "set_vibration: Gamma = %g (A = %g m at f = %g Hz): must be %s",
+                  gamma, a, f, limits::kGamma.text().c_str());
+    throw std::invalid_argument(buf);
+  }
+  if (a + 0.5 * scene_.granule_diameter_m >= ceiling_) {
+    std::snprintf(buf, sizeof buf,
+                  "set_vibration: amplitude A = %g m (Gamma = %g at f = %g Hz) reaches the "
+                  "ceiling: A + d0/2 must be < %g m (container.ceiling_d0)",
+                  a, gamma, f, ceiling_);
+    throw std::invalid_argument(buf);
+  }
   // Next instant with cos(phase) = 0, strictly after now.
   const double phi = floor_.phase(now_);
   double k = std::floor((phi - 0.5 * kPi) / kPi) + 1.0;
@@ -750,7 +806,7 @@ VibrationChange Engine::request_vibration(double frequency_hz, double gamma, dou
   VibrationChange c;
   c.frequency_hz = f;
   c.amplitude_m = a;
-  c.gamma = g_ > 0.0 ? a * omega * omega / g_ : 0.0;
+  c.gamma = gamma;
   c.applies_from_s = t_apply;
   pending_vibration_ = c;
   // Floor predictions must not reach past the change: re-predict floor-capable disks.
@@ -780,12 +836,17 @@ IntruderRequest Engine::request_intruder(double diameter_ratio, double mass_rati
                                          double at_s) {
   IntruderRequest r;
   const double d0 = scene_.granule_diameter_m;
-  if (!(std::isfinite(diameter_ratio) && diameter_ratio > 0.0)) {
-    r.message = "diameter_ratio must be a finite number > 0";
+  char buf[160];
+  if (!limits::kIntruderDiameterRatio.contains(diameter_ratio)) {
+    std::snprintf(buf, sizeof buf, "diameter_ratio = %g: must be a finite number %s",
+                  diameter_ratio, limits::kIntruderDiameterRatio.text().c_str());
+    r.message = buf;
     return r;
   }
-  if (!(std::isfinite(mass_ratio) && mass_ratio > 0.0)) {
-    r.message = "mass_ratio must be a finite number > 0";
+  if (!limits::kIntruderMassRatio.contains(mass_ratio)) {
+    std::snprintf(buf, sizeof buf, "mass_ratio = %g: must be a finite number %s", mass_ratio,
+                  limits::kIntruderMassRatio.text().c_str());
+    r.message = buf;
     return r;
   }
   if (!std::isfinite(height_d0) || !std::isfinite(at_s)) {
@@ -805,8 +866,10 @@ IntruderRequest Engine::request_intruder(double diameter_ratio, double mass_rati
   }
   const double y = height_d0 * d0;
   if (y - 0.5 * dI <= floor_.amplitude_m || y + 0.5 * dI >= ceiling_) {
-    r.message = "intruder at height " + std::to_string(height_d0) +
-                " d0 would touch the floor's range or the ceiling";
+    std::snprintf(buf, sizeof buf,
+                  "intruder at height %g d0 would touch the floor's range or the ceiling",
+                  height_d0);
+    r.message = buf;
     return r;
   }
   if (intruder_ || pending_intruder_) {
@@ -819,9 +882,9 @@ IntruderRequest Engine::request_intruder(double diameter_ratio, double mass_rati
   }
   pending_intruder_ = PendingIntruder{diameter_ratio, mass_ratio, height_d0, std::max(at_s, now_)};
   r.accepted = true;
-  r.message = "intruder d_I/d0 = " + std::to_string(diameter_ratio) +
-              ", m_I/m0 = " + std::to_string(mass_ratio) +
-              " scheduled at t = " + std::to_string(pending_intruder_->at_s) + " s";
+  std::snprintf(buf, sizeof buf, "intruder d_I/d0 = %g, m_I/m0 = %g scheduled at t = %.6f s",
+                diameter_ratio, mass_ratio, pending_intruder_->at_s);
+  r.message = buf;
   return r;
 }
 

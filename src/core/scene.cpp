@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "vibrobed/core/limits.hpp"
 #include "vibrobed/core/types.hpp"
 
 namespace vibrobed {
@@ -23,14 +24,18 @@ namespace {
 // arrays, output buffers); far beyond anything the paper or a real-time run needs.
 constexpr double kMaxWidthD0 = 1e5;
 constexpr double kMaxCeilingD0 = 1e5;
-constexpr int kMaxGranules = 1000000;
 constexpr double kMaxRateHz = 1e6;
 constexpr double kMaxFloorToleranceM = 1e-6;
 constexpr std::size_t kMaxNameLength = 256;
 
-/// Shortest text that reads back to the same double ("1e-05", "3.6", "nan", "-inf").
+/// Shortest text that reads back to the same double ("1e-05", "3.6", "nan", "-inf"); huge
+/// or tiny values in %g form (never a 309-digit DBL_MAX).
 std::string num(double x) {
   char buf[64];
+  if (std::isfinite(x) && x != 0.0 && (std::abs(x) >= 1e16 || std::abs(x) < 1e-16)) {
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    return buf;
+  }
   const auto result = std::to_chars(buf, buf + sizeof buf, x);
   return std::string(buf, result.ptr);
 }
@@ -99,6 +104,10 @@ Range above(double lo) {
 Range at_least(double lo) {
   return {lo, false, kInf, false};
 }
+/// The closed interval of one of the carried limits (vibrobed/core/limits.hpp).
+Range carried(const limits::Interval& in) {
+  return {in.lo, false, in.hi, false};
+}
 
 void check(const char* key, double x, const Range& range, const std::string& condition = "") {
   if (range.contains(x)) return;
@@ -111,14 +120,12 @@ void check(const char* key, double x, const Range& range, const std::string& con
 
 void check_contact(const Scene& s, const ContactParams& c, const char* mu_key,
                    const char* beta0_key, const char* e0_key) {
-  check(mu_key, c.mu, at_least(0));
-  check(beta0_key, c.beta0, Range{-1, false, 1, false});
-  if (s.restitution == RestitutionModel::Constant) {
-    // e = 1 - e0 must itself be a restitution coefficient.
-    check(e0_key, c.e0, Range{0, false, 1, false}, "with contact.restitution = constant");
-  } else {
-    check(e0_key, c.e0, at_least(0));
-  }
+  check(mu_key, c.mu, carried(limits::kMu));
+  check(beta0_key, c.beta0, carried(limits::kBeta0));
+  // Constant model: e = 1 - e0 must itself be a restitution coefficient; Eq. 5: e0 > 1
+  // clamps e to 0 for almost every impact, outside what the engine was measured to carry.
+  check(e0_key, c.e0, carried(limits::kE0),
+        s.restitution == RestitutionModel::Constant ? "with contact.restitution = constant" : "");
 }
 
 /// Height of the floor's highest position in d0, with where it comes from.
@@ -197,8 +204,8 @@ void check_name(const std::string& name) {
 }  // namespace
 
 void validate_intruder(const Scene& s, const IntruderSpec& in) {
-  check("intruder.diameter_ratio", in.diameter_ratio, above(0));
-  check("intruder.mass_ratio", in.mass_ratio, above(0));
+  check("intruder.diameter_ratio", in.diameter_ratio, carried(limits::kIntruderDiameterRatio));
+  check("intruder.mass_ratio", in.mass_ratio, carried(limits::kIntruderMassRatio));
   check("intruder.height_d0", in.height_d0, above(0));
 
   const double d = in.diameter_ratio;
@@ -236,16 +243,17 @@ void validate(const Scene& s) {
   check("container.width_d0", s.width_d0, Range{3, false, kMaxWidthD0, false});
   check("container.ceiling_d0", s.ceiling_d0, Range{0, true, kMaxCeilingD0, false});
 
-  check("vibration.frequency_hz", s.frequency_hz, above(0));
-  check("vibration.gamma", s.gamma, at_least(0));
-  check("vibration.gravity_mps2", s.gravity_mps2, at_least(0));
+  check("vibration.frequency_hz", s.frequency_hz, carried(limits::kFrequencyHz));
+  check("vibration.gamma", s.gamma, carried(limits::kGamma));
+  check("vibration.gravity_mps2", s.gravity_mps2, carried(limits::kGravityMps2));
 
-  if (s.num_granules < 1 || s.num_granules > kMaxGranules) {
+  if (s.num_granules < limits::kMinGranules || s.num_granules > limits::kMaxGranules) {
     fail("granule.count", num(static_cast<long long>(s.num_granules)),
-         "must be an integer in [1, " + std::to_string(kMaxGranules) + "]");
+         "must be an integer in [" + std::to_string(limits::kMinGranules) + ", " +
+             std::to_string(limits::kMaxGranules) + "]");
   }
-  check("granule.diameter_m", s.granule_diameter_m, above(0));
-  check("granule.mass_kg", s.granule_mass_kg, above(0));
+  check("granule.diameter_m", s.granule_diameter_m, carried(limits::kDiameterM));
+  check("granule.mass_kg", s.granule_mass_kg, carried(limits::kMassKg));
   check("granule.inertia_factor", s.inertia_factor, Range{0, true, 1, false});
 
   check("initial.lattice_spacing_d0", s.lattice_spacing_d0, above(1),
@@ -272,7 +280,7 @@ void validate(const Scene& s) {
     fail("collapse.model", num(static_cast<long long>(s.collapse)), "must be vcrit or tc");
   }
   check("collapse.v_crit_mps", s.v_crit_mps, at_least(0));
-  check("collapse.v_rebound_mps", s.v_rebound_mps, at_least(0));
+  check("collapse.v_rebound_mps", s.v_rebound_mps, carried(limits::kVReboundMps));
   if (s.collapse == CollapseModel::TC) {
     check("collapse.tc_s", s.tc_s, above(0), "with collapse.model = tc");
   } else {
@@ -280,15 +288,17 @@ void validate(const Scene& s) {
   }
 
   check("intruder.insert_time_s", s.intruder.insert_time_s, at_least(0));
-  check("intruder.diameter_ratio", s.intruder.diameter_ratio, above(0));
-  check("intruder.mass_ratio", s.intruder.mass_ratio, above(0));
+  check("intruder.diameter_ratio", s.intruder.diameter_ratio,
+        carried(limits::kIntruderDiameterRatio));
+  check("intruder.mass_ratio", s.intruder.mass_ratio, carried(limits::kIntruderMassRatio));
   check("intruder.height_d0", s.intruder.height_d0, above(0));
 
   check("run.duration_s", s.duration_s, above(0));
 
   check("numerics.floor_tolerance_m", s.floor_tolerance_m,
         Range{0, true, kMaxFloorToleranceM, false});
-  check("numerics.max_events_per_disk_per_ms", s.max_events_per_disk_per_ms, above(0));
+  check("numerics.max_events_per_disk_per_ms", s.max_events_per_disk_per_ms,
+        carried(limits::kWatchdogEventsPerMs));
 
   check("output.intruder_rate_hz", s.intruder_rate_hz, Range{0, true, kMaxRateHz, false});
   check("output.bed_state_rate_hz", s.bed_state_rate_hz, Range{0, true, kMaxRateHz, false});

@@ -22,14 +22,15 @@ const std::array<Preset, 4>& presets() {
       // speed 1e-2 m/s: without it 1 in about 30 runs falls into a Zeno cascade at the first
       // landing even with a 10x watchdog; with it 56/56 seeds ran and no observable moved
       // beyond its statistical error (docs/tradeoff.md).
-      {"accurate", {CollapseModel::TC, 1e-6, 3e-6, 1e-14, 1e-2, 500}},
-      // Scene{} defaults: TC with t_c = 1e-5 s, no minimum rebound.
-      {"default", {CollapseModel::TC, 1e-6, 1e-5, 1e-12, 0.0, 500}},
-      // The default's t_c with the minimum rebound: never cascades, cheaper.
-      {"fast", {CollapseModel::TC, 1e-6, 1e-5, 1e-12, 1e-2, 500}},
+      // The watchdog counts events per disk (20000 per ms; legitimate peaks <= 3840, at Gamma = 1).
+      {"accurate", {CollapseModel::TC, 1e-6, 3e-6, 1e-14, 1e-2, 20000}},
+      // Scene{} defaults: since issue 9 the same values as `accurate`.
+      {"default", {CollapseModel::TC, 1e-6, 3e-6, 1e-14, 1e-2, 20000}},
+      // t_c = 1e-5 s with the minimum rebound: cheaper, the bed about 4 % hotter.
+      {"fast", {CollapseModel::TC, 1e-6, 1e-5, 1e-12, 1e-2, 20000}},
       // t_c = 3e-5 s with the minimum rebound: cheapest before the temperature error passes
       // about 10 %; bounded event rate when f and Gamma change live (the node).
-      {"realtime", {CollapseModel::TC, 1e-6, 3e-5, 1e-12, 1e-2, 500}},
+      {"realtime", {CollapseModel::TC, 1e-6, 3e-5, 1e-12, 1e-2, 20000}},
   }};
   return table;
 }

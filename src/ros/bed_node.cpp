@@ -274,33 +274,8 @@ RequestReply BedNode::submit(RequestKind kind, double a, double b, double c) {
 }
 
 RequestReply BedNode::set_vibration(double frequency_hz, double gamma, double amplitude_m) {
-  RequestReply refused;
-  auto finite = [](double x) { return std::isfinite(x); };
-  if (!finite(frequency_hz) || !finite(gamma) || !finite(amplitude_m)) {
-    refused.message = format(
-        "refused: frequency_hz = %g, gamma = %g, amplitude_m = %g: every "
-        "value must be a finite number; nothing changed",
-        frequency_hz, gamma, amplitude_m);
-    return refused;
-  }
-  if (frequency_hz < 0.0) {
-    refused.message = format(
-        "refused: frequency_hz = %g: must be > 0 (0 keeps the current "
-        "frequency); nothing changed",
-        frequency_hz);
-    return refused;
-  }
-  if (gamma < 0.0 || amplitude_m < 0.0) {
-    refused.message = format(
-        "refused: gamma = %g, amplitude_m = %g: must be >= 0 (0 keeps the "
-        "current amplitude); nothing changed",
-        gamma, amplitude_m);
-    return refused;
-  }
-  if (gamma > 0.0 && amplitude_m > 0.0) {
-    refused.message = "refused: give gamma or amplitude_m, not both; nothing changed";
-    return refused;
-  }
+  // Every range is the engine's (vibrobed/core/limits.hpp): Engine::request_vibration
+  // refuses what it does not carry, with the reason.
   return submit(RequestKind::Vibration, frequency_hz, gamma, amplitude_m);
 }
 
@@ -341,11 +316,7 @@ bool BedNode::on_insert_intruder(InsertIntruder::Request& req, InsertIntruder::R
   auto finite = [](double x) { return std::isfinite(x); };
   if (!finite(req.diameter_ratio) || !finite(req.mass_ratio) || !finite(req.height_d0)) {
     reply.message = "refused: diameter_ratio, mass_ratio and height_d0 must be finite numbers";
-  } else if (!(req.diameter_ratio > 0.0)) {
-    reply.message = format("refused: diameter_ratio = %g: must be > 0", req.diameter_ratio);
-  } else if (!(req.mass_ratio > 0.0)) {
-    reply.message = format("refused: mass_ratio = %g: must be > 0", req.mass_ratio);
-  } else {
+  } else {  // ranges: Engine::request_intruder (vibrobed/core/limits.hpp)
     reply = submit(RequestKind::Intruder, req.diameter_ratio, req.mass_ratio, req.height_d0);
   }
   res.success = reply.success;
@@ -389,17 +360,10 @@ void BedNode::on_reconfigure(VibrationConfig& config, std::uint32_t /*level*/) {
   const bool vibration_changed =
       frequency_changed || differs(config.gamma, reconfigure_config_.gamma);
   if (vibration_changed) {
-    RequestReply reply;
-    if (!(config.gamma > 0.0)) {
-      reply.message =
-          "refused: gamma must be > 0 (a still floor is set in the scene); "
-          "nothing changed";
-    } else {
-      // Same path as ~set_vibration; the frequency is given only when it changed, so that a
-      // Gamma change keeps f exactly.
-      const double f = frequency_changed ? config.frequency_hz : 0.0;
-      reply = set_vibration(f, config.gamma, 0.0);
-    }
+    // Both values explicit (Gamma = 0 is a still floor); the engine checks the limits, as
+    // for ~set_vibration. An unchanged f is passed as the engine's own value, so it is kept.
+    const RequestReply reply =
+        submit(RequestKind::VibrationExact, config.frequency_hz, config.gamma);
     if (reply.success) {
       ROS_INFO("vibrobed: dynamic_reconfigure: %s", reply.message.c_str());
       reconfigure_config_.frequency_hz = reply.vibration.frequency_hz;
@@ -545,10 +509,11 @@ void BedNode::advance_slice() {
     collapsed_ = true;
     paused_ = true;
     window_disturbed_ = true;
+    // One time base: the engine's simulated time, as in the engine's own report.
     ROS_ERROR(
-        "vibrobed: the engine stopped at t = %.6f s: %s. The simulation is paused; call "
+        "vibrobed: the engine stopped: %s. The simulation is paused; call "
         "~reset_simulation to start again.",
-        sim_clock(), e.what());
+        e.what());
     return;
   }
   publish_due_samples();
@@ -682,13 +647,17 @@ RequestReply BedNode::apply(Request& request) {
           clock_offset_s_);
       break;
     }
-    case RequestKind::Vibration: {
+    case RequestKind::Vibration:
+    case RequestKind::VibrationExact: {
       if (collapsed_) {
         reply.message = "refused: the engine stopped after a collapse; call ~reset_simulation";
         break;
       }
       try {
-        const VibrationChange c = engine_->request_vibration(request.a, request.b, request.c);
+        const VibrationChange c =
+            request.kind == RequestKind::Vibration
+                ? engine_->request_vibration(request.a, request.b, request.c)
+                : engine_->request_vibration_exact(request.a, request.b);
         reply.success = true;
         reply.vibration = c;
         reply.applies_from_s = clock_offset_s_ + c.applies_from_s;

@@ -43,6 +43,7 @@ Scene gas_scene(double gravity_mps2) {
   s.granule_wall = {0.0, -1.0, 0.0};
   s.collapse = CollapseModel::VCrit;
   s.v_crit_mps = 0.0;
+  s.v_rebound_mps = 0.0;  // an elastic gas: the minimum rebound would add energy to slow impacts
   return s;
 }
 
@@ -538,7 +539,9 @@ TEST(EngineVibration, BadRequestsThrowAndChangeNothing) {
       {10, 0, -1e-3, "negative amplitude"},
       {10, 3, 1e-3, "gamma and amplitude"},
       {10, 0, 0.3, "amplitude reaching the ceiling"},
-      {2e5, 0, 0, "frequency above 1e5 Hz"},
+      {2e5, 0, 0, "frequency above the carried 500 Hz"},
+      {600, 0, 0, "frequency above the carried 500 Hz"},
+      {10, 25, 0, "Gamma above the carried 20"},
   };
   const double f0 = e.floor().frequency_hz(), a0 = e.floor().amplitude_m;
   for (const Bad& b : bad) {
@@ -617,6 +620,7 @@ TEST(EngineWatchdog, ZenoCascadeThrowsInsteadOfHanging) {
     s.seed = seed;
     s.collapse = CollapseModel::VCrit;
     s.v_crit_mps = 0.0;
+    s.v_rebound_mps = 0.0;  // no remedy at all (the default has the minimum rebound)
     Engine e(s);
     const auto start = std::chrono::steady_clock::now();
     std::string message;

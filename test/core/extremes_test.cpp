@@ -355,7 +355,7 @@ TEST(ExtremesContact, PerfectlyInelasticConstantRestitution) {
 }
 
 TEST(ExtremesContact, FrictionZeroAndTen) {
-  for (double mu : {0.0, 10.0}) {
+  for (double mu : {0.0, 2.0}) {  // 2: the carried maximum (limits::kMu, issue 9)
     Scene s = bed();
     s.granule_granule.mu = s.granule_wall.mu = mu;
     expect_runs_through(s, 1.0, 100, "mu = " + std::to_string(mu));

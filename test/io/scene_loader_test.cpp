@@ -303,7 +303,7 @@ const BadCase kBadCases[] = {
     // wrong types
     {"vibration: {gamma: abc}",
      "vibration.gamma",
-     {"vibration.gamma: expected a number, got \"abc\" (allowed: a finite number >= 0)"}},
+     {"vibration.gamma: expected a number, got \"abc\" (allowed: a finite number in [0, 20])"}},
     {"vibration: {gamma: \"3\"}", "vibration.gamma", {"got the string \"3\""}},
     {"vibration: {gamma: {a: 1}}", "vibration.gamma", {"expected a number, got a map"}},
     {"granule: {count: [1, 2]}", "granule.count", {"expected an integer, got a list"}},
@@ -332,10 +332,10 @@ const BadCase kBadCases[] = {
     // ranges (validate)
     {"vibration:\n  frequency_hz: -3\n",
      "vibration.frequency_hz",
-     {"test.yaml:2: vibration.frequency_hz = -3: must be a finite number > 0"}},
+     {"test.yaml:2: vibration.frequency_hz = -3: must be a finite number in [1, 500]"}},
     {"granule: {diameter_m: -1}",
      "granule.diameter_m",
-     {"granule.diameter_m = -1: must be a finite number > 0"}},
+     {"granule.diameter_m = -1: must be a finite number in [1e-06, 1]"}},
     {"granule: {count: 0}", "granule.count", {"granule.count = 0: must be an integer in [1,"}},
     {"granule: {count: 5000}",
      "granule.count",
@@ -355,8 +355,8 @@ const BadCase kBadCases[] = {
     {"contact: {granule_wall: {beta0: 1.5}}",
      "contact.granule_wall.beta0",
      {"contact.granule_wall.beta0 = 1.5: must be a finite number in [-1, 1]"}},
-    {"contact: {granule_granule: {mu: -0.1}}", "contact.granule_granule.mu", {">= 0"}},
-    {"contact: {intruder_wall: {e0: -1}}", "contact.intruder_wall.e0", {">= 0"}},
+    {"contact: {granule_granule: {mu: -0.1}}", "contact.granule_granule.mu", {"in [0, 2]"}},
+    {"contact: {intruder_wall: {e0: -1}}", "contact.intruder_wall.e0", {"in [0, 1]"}},
     {"contact: {restitution: constant, granule_granule: {e0: 1.5}}",
      "contact.granule_granule.e0",
      {"with contact.restitution = constant"}},
@@ -377,17 +377,18 @@ const BadCase kBadCases[] = {
     {"intruder: {enabled: true, height_d0: 195}",
      "intruder.height_d0",
      {"the intruder must start below the ceiling"}},
-    {"intruder: {mass_ratio: 0}", "intruder.mass_ratio", {"> 0"}},
+    {"intruder: {mass_ratio: 0}", "intruder.mass_ratio", {"in [0.001, 10000]"}},
     {"intruder: {insert_time_s: -1}", "intruder.insert_time_s", {">= 0"}},
     {"run: {duration_s: 0}", "run.duration_s", {"> 0"}},
     {"numerics: {floor_tolerance_m: 1e-3}", "numerics.floor_tolerance_m", {"in (0, 1e-06]"}},
     {"numerics: {floor_tolerance_m: 0}", "numerics.floor_tolerance_m", {"in (0, 1e-06]"}},
-    {"numerics: {max_events_per_disk_per_ms: 0}", "numerics.max_events_per_disk_per_ms", {"> 0"}},
+    {"numerics: {max_events_per_disk_per_ms: 0}", "numerics.max_events_per_disk_per_ms",
+     {"in [1, 1e+09]"}},
     {"output: {intruder_rate_hz: 0}", "output.intruder_rate_hz", {"in (0, 1e+06]"}},
     {"output: {bed_state_rate_hz: -30}", "output.bed_state_rate_hz", {"in (0, 1e+06]"}},
     {"name: \"\"", "name", {"name = \"\": must be a non-empty"}},
     {"name: \"a\\nb\"", "name", {"\\x0a"}},
-    {"vibration: {frequency_hz: 0.01}",
+    {"vibration: {frequency_hz: 1}",
      "container.ceiling_d0",
      {"vibration.gamma", "vibration.frequency_hz", "granule.diameter_m"}},
     // structure
@@ -435,7 +436,7 @@ TEST(SceneBadInput, AllowedBoundaryValues) {
                         "diameter_ratio: 29.5}"));
   EXPECT_NO_THROW(load_scene_string("numerics: {floor_tolerance_m: 1e-6}"));
   EXPECT_NO_THROW(load_scene_string("contact: {granule_granule: {beta0: -1}}"));
-  EXPECT_NO_THROW(load_scene_string("contact: {granule_granule: {e0: 3}}"));
+  EXPECT_NO_THROW(load_scene_string("contact: {granule_granule: {e0: 1}}"));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -468,7 +469,7 @@ TEST(SceneFile, ErrorsNameTheFileAndLine) {
     FAIL();
   } catch (const SceneError& e) {
     EXPECT_EQ(std::string(e.what()),
-              path + ":4: vibration.frequency_hz = -3: must be a finite number > 0");
+              path + ":4: vibration.frequency_hz = -3: must be a finite number in [1, 500]");
     EXPECT_EQ(e.key(), "vibration.frequency_hz");
   }
   std::remove(path.c_str());
@@ -527,7 +528,7 @@ TEST(SceneValidate, ExtremeValuesDoNotOverflow) {
   s = Scene{};
   s.width_d0 = 1e5;
   s.lattice_spacing_d0 = 1.0000001;
-  s.num_granules = 1000000;
+  s.num_granules = 100000;  // limits::kMaxGranules
   EXPECT_NO_THROW(validate(s));
   s.lattice_spacing_d0 = 1e300;
   EXPECT_NE(validate_error(s).find("initial.lattice_spacing_d0"), std::string::npos);

@@ -54,6 +54,9 @@ struct RunStats {
   std::uint64_t floor_root_iterations = 0;
   std::uint64_t sliding_collisions = 0;  ///< Coulomb branch taken
   std::uint64_t floor_lifts = 0;         ///< resting disks lifted off a pushing floor
+  /// Watchdog gauge: the most events one disk took part in within one of its 1 ms windows
+  /// of simulated time (the watchdog stops the run above numerics.max_events_per_disk_per_ms).
+  std::uint64_t max_disk_events_per_ms = 0;
   double energy_from_floor_J = 0.0;      ///< kinetic energy change in floor collisions
   double energy_dissipated_J = 0.0;      ///< kinetic energy lost in pair/static-wall collisions
   double energy_inserted_J = 0.0;        ///< energy change from removing a granule / inserting
@@ -155,7 +158,11 @@ class Engine {
   /// of gamma / amplitude_m may be > 0 (both <= 0 keeps the amplitude; when the frequency
   /// changes with gamma given, A follows). Applied at the next instant the floor passes its
   /// mean height, so y_f stays continuous. Throws std::invalid_argument for bad values.
+  /// Refused (std::invalid_argument naming the range) unless f is in limits::kFrequencyHz,
+  /// the resulting Gamma in limits::kGamma and A + d0/2 below the ceiling.
   VibrationChange request_vibration(double frequency_hz, double gamma, double amplitude_m);
+  /// The same with both values explicit: f [Hz] and Gamma (0 allowed: a still floor).
+  VibrationChange request_vibration_exact(double frequency_hz, double gamma);
   std::optional<VibrationChange> pending_vibration() const { return pending_vibration_; }
 
   /// Schedules an intruder at time at_s (>= time()): one granule (the highest one then) is
@@ -205,6 +212,9 @@ class Engine {
     std::uint32_t ev_partner_counter = 0;
     std::int8_t ev_aux = 0;  // wall side / crossing direction
     bool ev_repair = false;
+    // watchdog: events this disk took part in since wd_start_s (one 1 ms window)
+    double wd_start_s = -kInf;
+    std::uint64_t wd_events = 0;
   };
 
   void init_common();
@@ -230,10 +240,12 @@ class Engine {
   void collide_boundary(std::uint32_t i, const Vec2& normal, double boundary_vy,
                         const ContactLaw& law, EventRecord* rec);
   void lift_off_floor(std::uint32_t i, double floor_vy);
+  VibrationChange schedule_vibration(double frequency_hz, double amplitude_m);
   void apply_vibration();
   void try_insert_intruder();
   void count_event(EventType type);
-  void watchdog();
+  void watchdog(std::uint32_t i, std::int32_t j);
+  [[noreturn]] void report_collapse(std::uint32_t i, std::uint64_t events) const;
   const ContactLaw& pair_law(const Disk& a, const Disk& b) const;
   const ContactLaw& wall_law(const Disk& a) const;
   void update_boundary_rows();
@@ -266,10 +278,7 @@ class Engine {
   std::function<void(const EventRecord&)> observer_;
   EventRecord record_;  // reused by process_disk_event while an observer is set
   double energy0_J_ = 0.0;
-  // watchdog window
-  double window_start_s_ = 0.0;
-  std::uint64_t window_events_ = 0;
-  std::uint64_t window_limit_ = 0;
+  double watchdog_limit_ = 0.0;  // events per disk per 1 ms window (scene value)
 };
 
 }  // namespace vibrobed

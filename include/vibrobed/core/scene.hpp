@@ -62,9 +62,9 @@ struct Scene {
   double ceiling_d0 = 200;  ///< ceiling height above the mean floor, in d0 [-]
 
   // Vibration, Eq. 6: y_f(t) = -Gamma g (2 pi f)^-2 cos(2 pi f t)
-  double frequency_hz = 10.0;  ///< f [Hz], > 0
-  double gamma = 3.6;          ///< Gamma [-], >= 0
-  double gravity_mps2 = 9.8;   ///< g [m/s^2], > 0
+  double frequency_hz = 10.0;  ///< f [Hz], in limits::kFrequencyHz
+  double gamma = 3.6;          ///< Gamma [-], in limits::kGamma
+  double gravity_mps2 = 9.8;   ///< g [m/s^2], in limits::kGravityMps2
 
   // Granules
   int num_granules = 180;              ///< N
@@ -87,14 +87,16 @@ struct Scene {
   double v0_mps = 1.0;  ///< v0 of Eq. 5 [m/s]
   RestitutionModel restitution = RestitutionModel::VelocityDependent;
 
-  // Inelastic-collapse avoidance
+  // Inelastic-collapse avoidance. The defaults are the `accurate` preset (docs/tradeoff.md):
+  // TC at t_c = 3e-6 s, where the observables are the paper's rule's, plus the minimum
+  // rebound, which carries every scene the validator accepts (docs/engine.md).
   CollapseModel collapse = CollapseModel::TC;
   double v_crit_mps = 1e-6;  ///< e = 1 below this normal impact speed [m/s], >= 0
-  double tc_s = 1e-5;        ///< TC model contact duration [s], > 0 with CollapseModel::TC
-  /// Minimum normal rebound speed [m/s], >= 0 (0: off): a collision whose rebound would be
-  /// slower separates at this speed (e_eff = max(e, v_rebound / v)). Bounds the collision
-  /// rate of a bed pressed into a crystal on the floor, where TC alone cascades.
-  double v_rebound_mps = 0.0;
+  double tc_s = 3e-6;        ///< TC model contact duration [s], > 0 with CollapseModel::TC
+  /// Minimum normal rebound speed [m/s], in limits::kVReboundMps (0: off): a collision whose
+  /// rebound would be slower separates at this speed (e_eff = max(e, v_rebound / v)). Bounds
+  /// the collision rate of a bed pressed into a crystal on the floor or resting on it.
+  double v_rebound_mps = 1e-2;
 
   // Intruder
   IntruderSpec intruder;
@@ -103,10 +105,11 @@ struct Scene {
   double duration_s = 2.0;  ///< default run length [s]
 
   // Numerics
-  double floor_tolerance_m = 1e-12;  ///< floor contact declared when the gap is below this [m]
-  /// Watchdog: a run stops with a CollapseError when more than this many events happen
-  /// per disk within one millisecond of simulated time (a Zeno cascade), instead of hanging.
-  double max_events_per_disk_per_ms = 500;
+  double floor_tolerance_m = 1e-14;  ///< floor contact declared when the gap is below this [m]
+  /// Watchdog: a run stops with a CollapseError when one disk takes part in more than this
+  /// many events within one millisecond of simulated time (a Zeno cascade), instead of
+  /// hanging; in limits::kWatchdogEventsPerMs. Measured legitimate peaks: <= 3840 (Gamma = 1).
+  double max_events_per_disk_per_ms = 20000;
 
   // Output rates used by the node and the batch commands (simulated time)
   double intruder_rate_hz = 100.0;  ///< ~intruder/state sampling [Hz of sim time]

@@ -11,8 +11,8 @@
 //             alone; the minimum rebound speed 1e-2 m/s, which stops the rare Zeno cascades
 //             of the first landing without moving any observable beyond its error; the
 //             tightest floor tolerance of the study (1e-14 m)
-//   default   the engine defaults (Scene{}): what a scene file without these keys gets
-//             (t_c = 1e-5 s: the bed is about 4 % hotter than with the paper's rule)
+//   default   the engine defaults (Scene{}): what a scene file without these keys gets;
+//             the same values as `accurate` (issue 9: the default carries every scene)
 //   fast      the default's t_c with the minimum rebound: never cascades at the vibrations
 //             tried, a little cheaper, the default's errors
 //   realtime  t_c = 3e-5 s with the minimum rebound: the cheapest setting before the
@@ -32,12 +32,12 @@ namespace vibrobed {
 struct PresetValues {
   CollapseModel collapse = CollapseModel::TC;
   double v_crit_mps = 1e-6;
-  double tc_s = 1e-5;
-  double floor_tolerance_m = 1e-12;
-  double v_rebound_mps = 0.0;  ///< minimum rebound speed (0: off)
-  /// The collapse watchdog: it decides whether a burst of events at the first landing ends
-  /// the run or is let through (it never changes a trajectory that completes).
-  double max_events_per_disk_per_ms = 500;
+  double tc_s = 3e-6;
+  double floor_tolerance_m = 1e-14;
+  double v_rebound_mps = 1e-2;  ///< minimum rebound speed (0: off)
+  /// The collapse watchdog (events of one disk per ms): it decides whether a burst of events
+  /// ends the run or is let through (it never changes a trajectory that completes).
+  double max_events_per_disk_per_ms = 20000;
 };
 
 /// The accuracy knobs of a scene, and setting them on one (the only places that list them).

@@ -15,11 +15,11 @@
 //     intruder_wall: {...}      # optional; missing keys copy the granule values
 //     v0_mps: 1
 //     restitution: velocity_dependent   # or constant
-//   collapse: {model: tc, v_crit_mps: 1e-6, tc_s: 1e-5}   # model: vcrit | tc
+//   collapse: {model: tc, v_crit_mps: 1e-6, tc_s: 3e-6, v_rebound_mps: 1e-2}   # vcrit | tc
 //   intruder: {enabled: false, insert_time_s: 0.6, diameter_ratio: 15, mass_ratio: 1,
 //              height_d0: 40}
 //   run: {duration_s: 2}
-//   numerics: {floor_tolerance_m: 1e-12, max_events_per_disk_per_ms: 2000}
+//   numerics: {floor_tolerance_m: 1e-14, max_events_per_disk_per_ms: 20000}
 //   output: {intruder_rate_hz: 100, bed_state_rate_hz: 30}
 //
 // Errors are SceneError with a one-line message "ORIGIN:LINE: KEY: problem (allowed: ...)"

@@ -90,7 +90,15 @@ class BedNode {
   RequestReply set_real_time_factor(double factor);
 
  private:
-  enum class RequestKind { Pause, Unpause, Reset, Vibration, Intruder, RealTimeFactor };
+  enum class RequestKind {
+    Pause,
+    Unpause,
+    Reset,
+    Vibration,
+    VibrationExact,  // f and Gamma both given (dynamic_reconfigure; Gamma 0 allowed)
+    Intruder,
+    RealTimeFactor
+  };
   struct Request {
     RequestKind kind;
     double a = 0.0, b = 0.0, c = 0.0;

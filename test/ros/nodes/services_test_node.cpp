@@ -299,7 +299,7 @@ TEST(VibrobedNode, BadRequestsAreRefusedAndChangeNothing) {
   };
   const Case cases[] = {{-1.0, 0.0, 0.0, "frequency_hz"}, {0.0, nan, 0.0, "finite"},
                         {12.0, 3.0, 0.004, "not both"},   {0.0, 0.0, -0.002, "amplitude_m"},
-                        {1e7, 0.0, 0.0, "frequency"},     {0.0, 0.0, 1.0, "ceiling"}};
+                        {1e7, 0.0, 0.0, "frequency"},     {1.0, 0.0, 0.35, "ceiling"}};
   const double t0 = last_clock();
   for (const Case& c : cases) {
     const auto res = set_vibration(c.f, c.gamma, c.amplitude);
@@ -371,8 +371,10 @@ TEST(VibrobedNode, DynamicReconfigureChangesVibrationThroughTheSamePath) {
   EXPECT_NEAR(config_value(config, "frequency_hz"), 12.0, 1e-12);
   EXPECT_NEAR(config_value(config, "gamma"), 3.0, 1e-12);
   check_change(t_request, 15.0, 0.005, 12.0, amplitude_for(3.0, 12.0));
-  // Refused through dynamic_reconfigure too: the effective values come back.
-  const auto refused = reconfigure({{"gamma", 0.0}});
+  // Refused through dynamic_reconfigure too (f = 1 Hz at Gamma = 3 lifts the floor through
+  // the ceiling): the effective values come back.
+  const auto refused = reconfigure({{"frequency_hz", 1.0}});
+  EXPECT_NEAR(config_value(refused, "frequency_hz"), 12.0, 1e-9);
   EXPECT_NEAR(config_value(refused, "gamma"), 3.0, 1e-9);
   sleep_wall(0.3);
   EXPECT_NEAR(last_floor().gamma, 3.0, 1e-9);
