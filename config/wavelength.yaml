@@ -168,8 +168,8 @@ numerics:
   # Collapse watchdog: the run stops with an error, instead of hanging, when one disk takes
   # part in more than this many events within one millisecond of simulated time (a Zeno
   # cascade) [-]. Counted per disk, so it fires after a bounded number of events whatever N.
-  # Default: 20000 (the largest legitimate peak measured: 3840, a bed resting at Gamma = 1;
-  # the main scene: <= 200). Allowed: [1, 1e9].
+  # Default: 20000 (largest legitimate peaks measured: 3840 at Gamma = 1, 4863 in main-scene
+  # seed 1327). Allowed: [1, 1e9].
   max_events_per_disk_per_ms: 20000
 
 output:
