@@ -186,7 +186,7 @@ TEST(Wavelength, ReferenceDispersionRelations) {
   const double H = 6 * d0;
   const double f_unit = 1.0 / std::sqrt(H / g);
   EXPECT_NEAR(va::reference_wavelength_m(f_unit, H), 2.1 * H, 1e-15);
-  // the default wavelength scene (H ~ 6 d0, 10 Hz): 36-39 d0 per DESIGN.md
+  // the default wavelength scene (H ~ 6 d0, 10 Hz): 36-39 d0 (docs/design.md, section 5)
   const double lambda = va::reference_wavelength_m(10.0, H) / d0;
   EXPECT_GT(lambda, 36.0);
   EXPECT_LT(lambda, 39.0);

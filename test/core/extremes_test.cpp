@@ -1,4 +1,4 @@
-// The engine at the extremes of its parameters (DESIGN.md 3, docs/tradeoff.md "Extremes"),
+// The engine at the extremes of its parameters (docs/design.md section 3, docs/tradeoff.md "Extremes"),
 // a property over random valid scenes, and convergence in the accuracy knobs.
 //
 // Every run is checked at many instants through Engine::snapshot(): no pair overlaps by more

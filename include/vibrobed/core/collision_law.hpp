@@ -63,7 +63,7 @@ struct CollisionOutcome {
 /// Normal: g_n' = -e g_n. Tangential (Walton): g_t' = -beta g_t with
 /// beta = min(beta0, -1 + mu (1 + e) (m_n / m_t) |g_n| / |g_t|) with the effective masses
 /// 1/m_n = 1/m_a + 1/m_b and 1/m_t = 1/m_n + r_a^2/I_a + r_b^2/I_b (for equal uniform disks
-/// m_n / m_t = 1 + 1/q, the closed form of DESIGN.md). beta < beta0 is the Coulomb branch.
+/// m_n / m_t = 1 + 1/q, the closed form of docs/design.md section 2). beta < beta0 is the Coulomb branch.
 /// `force_elastic` sets e = 1 (TC model). Does nothing when the contact is not closing.
 CollisionOutcome resolve_collision(CollisionBody& a, CollisionBody& b, const Vec2& normal,
                                    const ContactLaw& law, bool force_elastic = false);

@@ -5,7 +5,7 @@
 // The calendar holds each disk's next event (pair, floor, ceiling, side wall, cell crossing);
 // an event whose partner has collided since it was predicted is stale (collision counters)
 // and only causes a re-prediction. Global events (vibration changes, intruder insertion) are
-// kept apart. See DESIGN.md section 3 and docs/engine.md.
+// kept apart. See docs/design.md section 3 and docs/engine.md.
 #pragma once
 
 #include <algorithm>
