@@ -196,6 +196,12 @@ TEST_F(ManifestTest, UnreadableManifestIsAnErrorNotAFreshStart) {
   EXPECT_THROW(run(), std::runtime_error);
 }
 
+// A forked child shares the parent's open lock file (flock locks belong to the open file, not
+// the process): close what it inherited, so it is a second run like any other process.
+void close_inherited_descriptors() {
+  for (int fd = 3; fd < 1024; ++fd) ::close(fd);
+}
+
 TEST_F(ManifestTest, ASecondProcessRefusesOrWaitsForTheLock) {
   fs::create_directories(out_);
   auto holder = std::make_unique<FolderLock>(out_, false);
@@ -203,6 +209,7 @@ TEST_F(ManifestTest, ASecondProcessRefusesOrWaitsForTheLock) {
   pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
+    close_inherited_descriptors();
     try {
       FolderLock second(out_, false);
       _exit(0);
@@ -218,6 +225,7 @@ TEST_F(ManifestTest, ASecondProcessRefusesOrWaitsForTheLock) {
   child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
+    close_inherited_descriptors();
     FolderLock second(out_, true);
     _exit(0);
   }
