@@ -41,6 +41,7 @@ MUTANTS=(
   'floor-work-sign@src/core/engine.cpp@s/stats_.energy_from_floor_J += out.energy_change_J;/stats_.energy_from_floor_J -= out.energy_change_J;/@core@floor work booked with the wrong sign'
   'lift-unbooked@src/core/engine.cpp@s/stats_.energy_from_floor_J += 0.5 \* d.mass \* d.v.squaredNorm() - ke_before;/(void)ke_before;/@core@energy of floor lift-off not booked'
   'tc-one-sided@src/core/engine.cpp@s/(now_ - a.last_collision < scene_.tc_s || now_ - b.last_collision < scene_.tc_s)/(now_ - a.last_collision < scene_.tc_s)/@core@TC model looks at one disk of the pair only'
+  'invariants-blind-floor@src/core/engine.cpp@s/rep.max_below_floor_m = std::max(rep.max_below_floor_m, floor_y_m - (r.y() - a));/(void)floor_y_m;/@core@check_invariants never sees a disk below the floor'
   'min-rebound-off@src/core/collision_law.cpp@s/if (law.v_rebound_mps > 0.0 && e \* gn < law.v_rebound_mps) {/if (law.v_rebound_mps > 0.0 \&\& e * gn < 0.5 * law.v_rebound_mps) {/@core@minimum-rebound branch taken too late'
   'coulomb-factor@src/core/collision_law.cpp@s/law.mu \* (1.0 + e) \* (inv_mt \/ inv_mn)/law.mu * (1.0 + e) * (inv_mn \/ inv_mt)/@core@Coulomb threshold with the inverse mass ratio'
   'constant-e@src/core/collision_law.cpp@s/? 1.0 - law.e0$/? 1.0 - 0.9 * law.e0/@core@constant restitution 1 - 0.9 e0 instead of 1 - e0'
@@ -51,12 +52,12 @@ MUTANTS=(
   'wavelength-z@include/vibrobed/analysis/wavelength.hpp@s/double significance_z = 3.0;/double significance_z = 2.5;/@analysis@default significance z changed'
   'msd-stderr@src/analysis/stats.cpp@s/stddev() \/ std::sqrt(static_cast<double>(n_))/stddev() \/ static_cast<double>(n_)/@analysis@standard error divided by n instead of sqrt(n)'
   'stability-dmax@src/analysis/stability.cpp@s/(2.0 \* period_s);  \/\/ = f lambda^2 \/ 8/(4.0 * period_s);/@analysis@Eq. 9 D_max off by 2'
-  'analyze-wrapped-x@src/cli/cmd_analyze.cpp@s/tr.x_m.push_back(s->x_unwrapped_m);/tr.x_m.push_back(s->x_m);/@cli:analyze_unwrap_test@analyze uses the wrapped x'
-  'analyze-absolute-time@src/cli/cmd_analyze.cpp@s/tr.t_s.push_back(s->header.stamp.toSec() - s->inserted_at_s);/tr.t_s.push_back(s->header.stamp.toSec());/@cli:analyze_unwrap_test@analyze takes times from 0 instead of from the insertion'
-  'experiment-exit@src/cli/cmd_experiment.cpp@s/if (failed.load() > 0) throw CLI::RuntimeError(3);/if (failed.load() > 1000000) throw CLI::RuntimeError(3);/@cli:experiment_failures_test@experiment exits 0 although trials failed'
-  'check-every-blind@src/cli/cmd_run.cpp@s/if (!r.ok(tol) && ok) {/if (false \&\& !r.ok(tol) \&\& ok) {/@cli:check_every_test@run --check-every never reports a violation'
-  'check-every-skip@src/cli/cmd_run.cpp@s/const InvariantReport r = engine.check_invariants();/const InvariantReport r = InvariantReport{};/@cli:check_every_test@run --check-every does not check at all'
-  'tradeoff-reuse@src/cli/cmd_tradeoff.cpp@s/        s.same_as = static_cast<int>(i);/        s.same_as = -1;/@cli:tradeoff_test@tradeoff reruns settings identical to the reference'
+  'analyze-wrapped-x@src/experiment/analyze.cpp@s/tr.x_m.push_back(s.x_unwrapped_m);/tr.x_m.push_back(s.x_m);/@cli:analyze_unwrap_test@analyze uses the wrapped x'
+  'analyze-absolute-time@src/experiment/analyze.cpp@s/tr.t_s.push_back(s.t_s - s.inserted_at_s);/tr.t_s.push_back(s.t_s);/@cli:analyze_unwrap_test@analyze takes times from 0 instead of from the insertion'
+  'experiment-exit@src/cli/cmd_experiment.cpp@s/if (s.failed > 0) throw CLI::RuntimeError(3);/if (s.failed > 1000000) throw CLI::RuntimeError(3);/@cli:experiment_failures_test@experiment exits 0 although trials failed'
+  'check-every-blind@src/experiment/run_summary.cpp@s/if (!r.ok(c.tolerance_m) \&\& c.ok) {/if (false \&\& !r.ok(c.tolerance_m) \&\& c.ok) {/@cli:check_every_test@run --check-every never reports a violation'
+  'check-every-skip@src/experiment/run_summary.cpp@s/const InvariantReport r = engine.check_invariants();/const InvariantReport r = InvariantReport{};/@cli:check_every_test@run --check-every does not check at all'
+  'tradeoff-reuse@src/experiment/tradeoff_study.cpp@s/        s.same_as = static_cast<int>(i);/        s.same_as = -1;/@cli:tradeoff_test@tradeoff reruns settings identical to the reference'
 )
 
 want=("$@")

@@ -966,10 +966,9 @@ double Engine::energy_balance_error_J() const {
           stats_.energy_inserted_J);
 }
 
-InvariantReport Engine::check_invariants() const {
+InvariantReport check_disk_geometry(const std::vector<DiskState>& s, double floor_y_m,
+                                    double ceiling_m, double width_m, bool periodic_x) {
   InvariantReport rep;
-  const std::vector<DiskState> s = snapshot();
-  const double yf = floor_.y(now_);
   for (std::size_t i = 0; i < s.size(); ++i) {
     const Vec2& r = s[i].position_m;
     const double a = s[i].radius_m;
@@ -977,20 +976,26 @@ InvariantReport Engine::check_invariants() const {
       ++rep.non_finite;
       continue;
     }
-    rep.max_below_floor_m = std::max(rep.max_below_floor_m, yf - (r.y() - a));
-    rep.max_above_ceiling_m = std::max(rep.max_above_ceiling_m, r.y() + a - ceiling_);
-    if (!scene_.periodic_x)
-      rep.max_outside_walls_m = std::max({rep.max_outside_walls_m, a - r.x(), r.x() + a - width_});
+    rep.max_below_floor_m = std::max(rep.max_below_floor_m, floor_y_m - (r.y() - a));
+    rep.max_above_ceiling_m = std::max(rep.max_above_ceiling_m, r.y() + a - ceiling_m);
+    if (!periodic_x)
+      rep.max_outside_walls_m = std::max({rep.max_outside_walls_m, a - r.x(), r.x() + a - width_m});
     for (std::size_t j = i + 1; j < s.size(); ++j) {
       const double sigma = a + s[j].radius_m;
-      for (double shift : {-width_, 0.0, width_}) {
-        if (!scene_.periodic_x && shift != 0.0) continue;
+      for (double shift : {-width_m, 0.0, width_m}) {
+        if (!periodic_x && shift != 0.0) continue;
         const Vec2 d(s[j].position_m.x() + shift - r.x(), s[j].position_m.y() - r.y());
         if (std::abs(d.x()) < sigma && std::abs(d.y()) < sigma)
           rep.max_overlap_m = std::max(rep.max_overlap_m, sigma - d.norm());
       }
     }
   }
+  return rep;
+}
+
+InvariantReport Engine::check_invariants() const {
+  InvariantReport rep =
+      check_disk_geometry(snapshot(), floor_.y(now_), ceiling_, width_, scene_.periodic_x);
   rep.energy_balance_error_J = energy_balance_error_J();
   return rep;
 }

@@ -57,9 +57,9 @@ struct RunStats {
   /// Watchdog gauge: the most events one disk took part in within one of its 1 ms windows
   /// of simulated time (the watchdog stops the run above numerics.max_events_per_disk_per_ms).
   std::uint64_t max_disk_events_per_ms = 0;
-  double energy_from_floor_J = 0.0;      ///< kinetic energy change in floor collisions
-  double energy_dissipated_J = 0.0;      ///< kinetic energy lost in pair/static-wall collisions
-  double energy_inserted_J = 0.0;        ///< energy change from removing a granule / inserting
+  double energy_from_floor_J = 0.0;  ///< kinetic energy change in floor collisions
+  double energy_dissipated_J = 0.0;  ///< kinetic energy lost in pair/static-wall collisions
+  double energy_inserted_J = 0.0;    ///< energy change from removing a granule / inserting
 };
 
 /// What Engine::check_invariants found at one instant (lengths in m).
@@ -105,6 +105,13 @@ struct EventRecord {
   CollisionOutcome outcome;      ///< what the collision law did (pair and boundary events)
   DiskState before_i, after_i, before_j, after_j;
 };
+
+/// The geometric checks of Engine::check_invariants over any set of disk states: overlaps
+/// (periodic images included), disks below the floor at height floor_y_m or above the ceiling,
+/// beyond the side walls (periodic_x false), non-finite coordinates. energy_balance_error_J is
+/// left 0. O(N^2).
+InvariantReport check_disk_geometry(const std::vector<DiskState>& disks, double floor_y_m,
+                                    double ceiling_m, double width_m, bool periodic_x);
 
 /// A pending or applied vibration change.
 struct VibrationChange {
@@ -189,7 +196,7 @@ class Engine {
   /// E(now) - (E(0) + energy from floor - dissipated + inserted): zero up to round-off.
   double energy_balance_error_J() const;
   /// Checks every disk at time() against every other (O(N^2): a debug and test aid, used by
-  /// `vibrobed run --check-every`): overlaps, floor, ceiling, walls, NaN, energy balance.
+  /// `vibrobed run --check-every`): check_disk_geometry plus the energy balance.
   InvariantReport check_invariants() const;
   /// FNV-1a hash of every disk's state at time(): equal hashes, equal trajectories.
   std::uint64_t state_hash() const;
