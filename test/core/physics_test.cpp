@@ -297,7 +297,7 @@ TEST(PhysicsContactLaws, EachContactKindUsesItsOwnLaw) {
 TEST(PhysicsContactLaws, FloorFrictionLeavesADiskRollingAndPairsStayFrictionless) {
   Scene s = quiet_box(false);
   s.gravity_mps2 = 9.8;
-  s.granule_wall = {10.0, 0.0, 0.5};     // sticking, e = 0.5
+  s.granule_wall = {2.0, 0.0, 0.5};      // sticking (mu > 0.11 here), e = 0.5
   s.granule_granule = {0.0, -1.0, 0.0};  // frictionless, elastic
   const double d0 = s.granule_diameter_m, m = s.granule_mass_kg, a = 0.5 * d0;
   DiskState D = make_disk(5 * d0, 3 * d0, a, m);
@@ -331,7 +331,7 @@ TEST(PhysicsContactLaws, FloorFrictionLeavesADiskRollingAndPairsStayFrictionless
 // (sticking, mu large) or from Coulomb's law (sliding, mu small), all computed here from the
 // states. The spins the collisions build up are then nonzero.
 TEST(PhysicsRotation, SpinAndAngularMomentumThroughCollisionSequences) {
-  for (const double mu : {10.0, 0.05}) {
+  for (const double mu : {2.0, 0.05}) {  // 2: the carried maximum (core/limits.hpp)
     Scene s = quiet_box(true);
     s.num_granules = 120;
     s.lattice_spacing_d0 = 1.6;
