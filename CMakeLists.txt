@@ -26,6 +26,15 @@ find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of trial files (libcrypto)
+enable_language(C)  # FindHDF5 and FindMPI test-compile C
+find_package(HDF5 REQUIRED COMPONENTS C)  # the H5MD trajectory backend (Debian's libhdf5)
+# MPI (Debian's OpenMPI): `mpirun -np K vibrobed experiment` splits the trials over the ranks.
+# Optional: without it (or with -DVIBROBED_WITH_MPI=OFF) a run is one process.
+find_package(MPI COMPONENTS C QUIET)
+option(VIBROBED_WITH_MPI "Distribute `vibrobed experiment` over MPI ranks" ${MPI_C_FOUND})
+if(VIBROBED_WITH_MPI AND NOT MPI_C_FOUND)
+  message(FATAL_ERROR "VIBROBED_WITH_MPI=ON but no MPI found (apt-get install libopenmpi-dev)")
+endif()
 
 if(VIBROBED_WITH_ROS)
   find_package(catkin REQUIRED COMPONENTS
@@ -79,6 +88,11 @@ target_link_libraries(vibrobed_experiment PUBLIC vibrobed_scene vibrobed_core fm
                       PRIVATE OpenSSL::Crypto)
 target_compile_options(vibrobed_experiment PRIVATE ${VIBROBED_WARNINGS})
 target_compile_definitions(vibrobed_experiment PRIVATE VIBROBED_VERSION="${VIBROBED_PACKAGE_VERSION}")
+target_link_libraries(vibrobed_experiment PRIVATE hdf5::hdf5)
+if(VIBROBED_WITH_MPI)
+  target_link_libraries(vibrobed_experiment PUBLIC MPI::MPI_C)
+  target_compile_definitions(vibrobed_experiment PUBLIC VIBROBED_WITH_MPI=1)
+endif()
 
 if(VIBROBED_WITH_ROS)
   # generate_messages() adds the devel space's include folder (the generated messages)
@@ -136,6 +150,8 @@ set(VIBROBED_TEST_MODULES core analysis io experiment)
 
 function(vibrobed_configure_unit_test target)
   target_link_libraries(${target} vibrobed_experiment vibrobed_scene vibrobed_core GTest::gtest_main)
+  # the H5MD tests inspect the files' layout with HDF5 itself
+  target_link_libraries(${target} hdf5::hdf5)
   target_compile_definitions(${target} PRIVATE VIBROBED_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   if(rapidcheck_FOUND)
     target_link_libraries(${target} rapidcheck)

@@ -28,12 +28,16 @@
   <depend>fmt</depend>
   <depend>tbb</depend>
   <depend>libssl-dev</depend>
+  <depend>hdf5</depend>
+  <depend>libopenmpi-dev</depend>
   <build_depend>cli11</build_depend>
 
   <exec_depend>roslaunch</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>openmpi-bin</exec_depend>
+  <exec_depend>python3-h5py</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>

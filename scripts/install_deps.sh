@@ -13,6 +13,7 @@ PKGS=(
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   librosbag-dev python3-rosbag librostest-dev python3-rostest
   libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev libtbb-dev libssl-dev
+  libhdf5-dev python3-h5py libopenmpi-dev openmpi-bin
   libgtest-dev libbenchmark-dev librapidcheck-dev
   python3-matplotlib python3-numpy
   clang-format

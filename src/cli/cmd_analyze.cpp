@@ -11,7 +11,8 @@ void register_analyze(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "analyze",
       "MSD, diffusion coefficients, power law, stability and bottom height from intruder bags");
-  cmd->add_option("bags", opt->inputs, "Bag files or folders (searched recursively for *.bag)")
+  cmd->add_option("bags", opt->inputs,
+                  "Trial files (.bag, .h5: H5MD) or folders (searched recursively for them)")
       ->required();
   cmd->add_option("--out", opt->out, "Output folder for the CSV files and report.txt")->required();
   cmd->add_option("--fit-start", opt->fit_start_s, "Start of the D fit window, s since insertion")

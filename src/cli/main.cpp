@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "parse.hpp"
+#include "vibrobed/experiment/h5md_trajectory.hpp"
 
 #ifdef VIBROBED_WITH_BAG
 #include "vibrobed/bag/bag_trajectory.hpp"
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
 #ifdef VIBROBED_WITH_BAG
   vibrobed::bag::register_bag_backend();  // before the options: --format lists the backends
 #endif
+  vibrobed::experiment::register_h5md_backend();
   vibrobed::cli::set_command_line(argc, argv);
   CLI::App app{"vibrobed: event-driven simulation of a vibrofluidized granular bed"};
   app.require_subcommand(1);

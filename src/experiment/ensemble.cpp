@@ -182,6 +182,9 @@ void EnsembleRunner::finished(const TrialSpec& trial) {
   entry.bytes = fs::file_size(file);
   std::lock_guard<std::mutex> lock(manifest_mutex_);
   manifest_.trials[trial.file.generic_string()] = entry;
+  if (!options_.team.coordinator)
+    team_lines_.push_back(fmt::format("T\t{}\t{}\t{}\t{}", trial.file.generic_string(),
+                                      entry.sha256, entry.seed, entry.bytes));
   save_manifest(false);
 }
 
@@ -190,6 +193,7 @@ void EnsembleRunner::save_manifest(bool force) {
   // last save is simply run again after a crash, never trusted without its checksum.
   const double now =
       std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  if (!options_.team.coordinator) return;  // the coordinator keeps the folder's manifest
   if (!force && now - last_save_s_ < 2.0) return;
   manifest_.save(options_.out);
   last_save_s_ = now;
@@ -197,8 +201,14 @@ void EnsembleRunner::save_manifest(bool force) {
 
 void EnsembleRunner::failed(const TrialSpec& trial, const std::string& what) {
   std::lock_guard<std::mutex> lock(log_mutex_);
-  failure_log_ << fmt::format("{} seed {}: {}\n", (options_.out / trial.file).string(), trial.seed,
-                              what);
+  const std::string line =
+      fmt::format("{} seed {}: {}", (options_.out / trial.file).string(), trial.seed, what);
+  if (!options_.team.coordinator) {
+    std::lock_guard<std::mutex> guard(manifest_mutex_);
+    team_lines_.push_back("F\t" + line);
+    return;
+  }
+  failure_log_ << line << '\n';
   failure_log_.flush();
 }
 
@@ -207,9 +217,24 @@ EnsembleSummary EnsembleRunner::run() {
     throw std::invalid_argument("--out: empty folder name (give the experiment folder)");
   EnsembleSummary sum;
   const std::vector<TrialSpec> plan = plan_trials(spec_, backend_.extension);
-  fs::create_directories(options_.out);
-  const FolderLock lock(options_.out, options_.wait_for_lock);
-  open_manifest();
+  const RunnerOptions::Team& team = options_.team;
+  std::optional<FolderLock> lock;
+  if (team.coordinator) {
+    fs::create_directories(options_.out);
+    lock.emplace(options_.out, options_.wait_for_lock);
+    open_manifest();
+    std::lock_guard<std::mutex> guard(manifest_mutex_);
+    save_manifest(true);  // the folder's settings are on record before the first trial ends
+  }
+  // The other members read the manifest only after the coordinator has settled it.
+  team.all_ok(true);
+  if (!team.coordinator) {
+    std::optional<Manifest> m = Manifest::load(options_.out);
+    if (!m)
+      throw std::runtime_error(fmt::format("--out {}: no manifest after the coordinator's setup",
+                                           options_.out.string()));
+    manifest_ = std::move(*m);
+  }
   sum.types = static_cast<int>(spec_.diameters.size() * spec_.masses.size());
   sum.trial_dir = options_.out / spec_.trial_folder;
   sum.failure_log = options_.out / "failures.txt";
@@ -241,12 +266,8 @@ EnsembleSummary EnsembleRunner::run() {
                "experiment: {} trial file(s) present but not in the manifest or changed since; "
                "they are run again\n",
                sum.unverified);
-  {
-    std::lock_guard<std::mutex> guard(manifest_mutex_);
-    save_manifest(true);  // the folder's settings are on record before the first trial ends
-  }
-  failure_log_.open(sum.failure_log, std::ios::trunc);  // the failures of this run
-  if (!failure_log_)
+  if (team.coordinator) failure_log_.open(sum.failure_log, std::ios::trunc);  // this run's
+  if (team.coordinator && !failure_log_)
     throw std::runtime_error(fmt::format("cannot open '{}' for writing", sum.failure_log.string()));
   Progress progress(todo.size(), "trials", 1.0, options_.progress);
   for_each_parallel(todo.size(), sum.jobs, [&](std::size_t i) {
@@ -262,13 +283,52 @@ EnsembleSummary EnsembleRunner::run() {
     progress.tick(!ok);
   });
   progress.finish();
-  {
-    std::lock_guard<std::mutex> guard(manifest_mutex_);
-    save_manifest(true);
-  }
   sum.ran = progress.finished();
   sum.failed = progress.failed();
   sum.wall_s = progress.elapsed_s();
+  // Team: the members' finished trials go into the coordinator's manifest, their failures into
+  // its failure log, their counts into its summary.
+  std::string text = fmt::format("S\t{}\t{}\t{}\t{}\t{}", sum.ran, sum.failed, sum.total,
+                                 sum.done_before, sum.unverified);
+  for (const std::string& line : team_lines_) text += '\n' + line;
+  const std::vector<std::string> parts = team.gather(text);
+  for (std::size_t p = 1; p < parts.size(); ++p) {
+    std::size_t begin = 0;
+    while (begin < parts[p].size()) {
+      std::size_t end = parts[p].find('\n', begin);
+      if (end == std::string::npos) end = parts[p].size();
+      const std::string line = parts[p].substr(begin, end - begin);
+      begin = end + 1;
+      std::vector<std::string> f;
+      for (std::size_t a = 0, b; a <= line.size(); a = b + 1) {
+        b = line.find('\t', a);
+        if (b == std::string::npos) b = line.size();
+        f.push_back(line.substr(a, b - a));
+      }
+      if (f[0] == "S" && f.size() == 6) {
+        sum.ran += std::stoi(f[1]);
+        sum.failed += std::stoi(f[2]);
+        sum.total += std::stoi(f[3]);
+        sum.done_before += std::stoi(f[4]);
+        sum.unverified += std::stoi(f[5]);
+      } else if (f[0] == "T" && f.size() == 5) {
+        ManifestTrial entry;
+        entry.sha256 = f[2];
+        entry.seed = std::stoull(f[3]);
+        entry.bytes = std::stoull(f[4]);
+        std::lock_guard<std::mutex> guard(manifest_mutex_);
+        manifest_.trials[f[1]] = entry;
+      } else if (f[0] == "F" && f.size() >= 2) {
+        failure_log_ << line.substr(2) << '\n';
+      }
+    }
+  }
+  if (team.coordinator) {
+    failure_log_.flush();
+    std::lock_guard<std::mutex> guard(manifest_mutex_);
+    save_manifest(true);
+  }
+  sum.team_failed = !team.all_ok(sum.failed == 0);
   return sum;
 }
 

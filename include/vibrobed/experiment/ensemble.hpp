@@ -72,6 +72,19 @@ struct RunnerOptions {
   bool wait_for_lock = true;  ///< another run on the folder: wait (true) or refuse (false)
   bool restart = false;       ///< other settings in the folder: move its trials aside, start over
   std::string command_line;   ///< recorded in the manifest
+
+  /// Several processes on one folder (MPI ranks, mpi_team.hpp): only the coordinator locks the
+  /// folder, keeps the manifest and writes failures.txt; the others wait for its setup, run
+  /// their shard, and hand their finished trials and failures to it at the end. The default
+  /// is a team of one.
+  struct Team {
+    bool coordinator = true;
+    /// Collective: every member waits here; true when every member passed true.
+    std::function<bool(bool)> all_ok = [](bool ok) { return ok; };
+    /// Collective: the coordinator gets every member's text (its own first); others get {}.
+    std::function<std::vector<std::string>(const std::string&)> gather =
+        [](const std::string& text) { return std::vector<std::string>{text}; };
+  } team;
 };
 
 struct EnsembleSummary {
@@ -83,6 +96,9 @@ struct EnsembleSummary {
   int jobs = 1;
   double wall_s = 0.0;
   std::filesystem::path trial_dir, failure_log;
+  /// Team runs, on the coordinator: the sums over every member (ran, failed, total, done_before)
+  /// are in the fields above; on every member: whether any member had a failed trial.
+  bool team_failed = false;
 };
 
 /// Every trial of `spec` in the global order (mass, then diameter, then trial index), each
@@ -120,6 +136,7 @@ class EnsembleRunner {
   const StorageBackend& backend_;
   std::mutex log_mutex_;
   std::ofstream failure_log_;
+  std::vector<std::string> team_lines_;  ///< a team member's finished trials and failures
   std::mutex manifest_mutex_;
   Manifest manifest_;
   double last_save_s_ = -1e300;

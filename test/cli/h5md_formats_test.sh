@@ -1,0 +1,49 @@
+#!/bin/bash
+# `vibrobed analyze` gives the same results from H5MD files as from bags of the same trials:
+# the same small ensemble is run with --format bag and --format h5md (same seeds, so the same
+# samples), both are analyzed, and msd.csv and diffusion.csv must be identical (same printing
+# precision). A build without the bag backend checks the H5MD half only. Also checks that h5py
+# reads the H5MD file (python3-h5py) when it is installed.
+# Usage (CMake runs it from the repo root): bash test/cli/h5md_formats_test.sh VIBROBED_BINARY SCRATCH_DIR
+set -eo pipefail
+export PATH=/usr/bin:/bin:$PATH
+BIN=$(readlink -f "${1:?usage: h5md_formats_test.sh VIBROBED_BINARY SCRATCH_DIR}")
+SCRATCH=${2:?usage: h5md_formats_test.sh VIBROBED_BINARY SCRATCH_DIR}
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+cd "$ROOT"
+fail() {
+  echo "h5md_formats_test: FAIL: $*" >&2
+  exit 1
+}
+rm -rf "$SCRATCH"
+mkdir -p "$SCRATCH"
+ARGS=(experiment --scene config/main_experiment.yaml --trials 3 --diameters 3,5 --masses 1
+      --duration 0.9 --seed 11 --jobs 1)
+AN=(--fit-start 0.05 --fit-end 0.25 --min-trials 1)
+formats=(h5md)
+"$BIN" experiment --help | grep -q "Trajectory format:.*bag" && formats+=(bag)
+for f in "${formats[@]}"; do
+  "$BIN" "${ARGS[@]}" --format "$f" --out "$SCRATCH/$f" > "$SCRATCH/$f.out" 2>&1 || { cat "$SCRATCH/$f.out"; fail "experiment --format $f"; }
+  "$BIN" analyze "$SCRATCH/$f/bags" --out "$SCRATCH/an_$f" "${AN[@]}" > "$SCRATCH/an_$f.out" 2>&1 || { cat "$SCRATCH/an_$f.out"; fail "analyze ($f)"; }
+done
+[ "$(find "$SCRATCH/h5md/bags" -name '*.h5' | wc -l)" = 6 ] || fail "expected 6 .h5 files"
+# Two D values (one per type), finite and positive: the analysis really ran on the H5MD trials.
+[ "$(grep -v "^#" "$SCRATCH/an_h5md/diffusion.csv" | tail -n +2 | grep -c "^1,[35][.0-9]*,3,[0-9]")" = 2 ] || fail "diffusion.csv: expected 2 types: $(cat "$SCRATCH/an_h5md/diffusion.csv")"
+[ "$(wc -l < "$SCRATCH/an_h5md/msd.csv")" -gt 10 ] || fail "msd.csv is nearly empty"
+if [ -d "$SCRATCH/bag" ]; then
+  for csv in msd.csv diffusion.csv; do
+    diff "$SCRATCH/an_bag/$csv" "$SCRATCH/an_h5md/$csv" > "$SCRATCH/$csv.diff" || { head "$SCRATCH/$csv.diff"; fail "$csv differs between bag and h5md"; }
+  done
+  echo "h5md_formats_test: bag and h5md give identical msd.csv and diffusion.csv"
+fi
+if python3 -c 'import h5py' 2> /dev/null; then
+  python3 - "$SCRATCH/h5md/bags/d3_m1/trial_0000.h5" <<'PY' || fail "h5py cannot read the H5MD file"
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    assert list(f["h5md"].attrs["version"]) == [1, 1]
+    pos = f["particles/intruders/position"]
+    assert pos["value"].shape[1:] == (1, 2) and pos["value"].shape[0] == pos["time"].shape[0] > 10
+    assert f["observables/floor/position/value"].shape[0] == pos["time"].shape[0]
+PY
+fi
+echo "h5md_formats_test: PASS (${formats[*]})"
