@@ -31,10 +31,26 @@ done
 [ "$(grep -v "^#" "$SCRATCH/an_h5md/diffusion.csv" | tail -n +2 | grep -c "^1,[35][.0-9]*,3,[0-9]")" = 2 ] || fail "diffusion.csv: expected 2 types: $(cat "$SCRATCH/an_h5md/diffusion.csv")"
 [ "$(wc -l < "$SCRATCH/an_h5md/msd.csv")" -gt 10 ] || fail "msd.csv is nearly empty"
 if [ -d "$SCRATCH/bag" ]; then
+  # Bags stamp samples in integer nanoseconds (ros::Time), H5MD keeps the double: the times
+  # agree to 1e-9 s, so every number must agree to a relative 1e-9 (the same rows, the same
+  # trial counts); anything else is a real difference.
   for csv in msd.csv diffusion.csv; do
-    diff "$SCRATCH/an_bag/$csv" "$SCRATCH/an_h5md/$csv" > "$SCRATCH/$csv.diff" || { head "$SCRATCH/$csv.diff"; fail "$csv differs between bag and h5md"; }
+    python3 - "$SCRATCH/an_bag/$csv" "$SCRATCH/an_h5md/$csv" <<'PY' || fail "$csv differs between bag and h5md"
+import sys, math
+rows = [[l.rstrip("\n").split(",") for l in open(p) if not l.startswith("#")] for p in sys.argv[1:]]
+assert len(rows[0]) == len(rows[1]) > 1, "different row counts"
+for a, b in zip(*rows):
+    assert len(a) == len(b), (a, b)
+    for x, y in zip(a, b):
+        try:
+            fx, fy = float(x), float(y)
+        except ValueError:
+            assert x == y, (x, y)
+            continue
+        assert (math.isnan(fx) and math.isnan(fy)) or math.isclose(fx, fy, rel_tol=1e-9, abs_tol=1e-15), (a, b)
+PY
   done
-  echo "h5md_formats_test: bag and h5md give identical msd.csv and diffusion.csv"
+  echo "h5md_formats_test: bag and h5md give the same msd.csv and diffusion.csv (to 1e-9)"
 fi
 if python3 -c 'import h5py' 2> /dev/null; then
   python3 - "$SCRATCH/h5md/bags/d3_m1/trial_0000.h5" <<'PY' || fail "h5py cannot read the H5MD file"
