@@ -10,6 +10,7 @@
 
 #include "vibrobed/IntruderState.h"
 #include "vibrobed/RunInfo.h"
+#include "vibrobed/experiment/io_fault.hpp"
 #include "vibrobed/ros/converters.hpp"
 
 namespace fs = std::filesystem;
@@ -73,17 +74,43 @@ class BagWriter : public experiment::TrajectoryWriter {
     const fs::path tmp = path.string() + ".tmp";
     {
       std::lock_guard<std::mutex> lock(bag_mutex());
-      rosbag::Bag bag(tmp.string(), rosbag::bagmode::Write);
-      const ros::Time t_ins = to_ros_time(trial.inserted_at_s);
-      bag.write("/vibrobed/run_info", t_ins,
-                make_run_info(trial.scene_file, trial.scene_yaml, trial.seed, t_ins));
-      for (const IntruderSample& s : trial.samples) {
-        const IntruderState msg = to_message(s);
-        bag.write("/vibrobed/intruder/state", msg.header.stamp, msg);
+      // ~Bag() calls close(), which flushes and throws BagIOException on a full disk; from a
+      // destructor that terminates the process (SIGABRT). So the Bag is closed explicitly here,
+      // and when even a second close fails its object is leaked (one per failed trial) rather
+      // than destroyed.
+      auto bag = std::make_unique<rosbag::Bag>();
+      try {
+        bag->open(tmp.string(), rosbag::bagmode::Write);
+        const ros::Time t_ins = to_ros_time(trial.inserted_at_s);
+        bag->write("/vibrobed/run_info", t_ins,
+                   make_run_info(trial.scene_file, trial.scene_yaml, trial.seed, t_ins));
+        for (const IntruderSample& s : trial.samples) {
+          const IntruderState msg = to_message(s);
+          bag->write("/vibrobed/intruder/state", msg.header.stamp, msg);
+        }
+        bag->close();
+        experiment::fsync_file(tmp);
+      } catch (const std::exception& e) {
+        bool closed = false;
+        try {
+          bag->close();
+          closed = true;
+        } catch (const std::exception&) {
+        }
+        if (!closed) (void)bag.release();
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        throw experiment::IoFault(fmt::format("cannot write '{}': {}", tmp.string(), e.what()));
       }
-      bag.close();
     }
-    fs::rename(tmp, path);
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) {
+      std::error_code ec2;
+      fs::remove(tmp, ec2);
+      throw experiment::IoFault(
+          fmt::format("cannot rename '{}' to '{}': {}", tmp.string(), path.string(), ec.message()));
+    }
   }
 };
 

@@ -2,6 +2,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "option_checks.hpp"
 #include "vibrobed/experiment/analyze.hpp"
 
 namespace vibrobed::cli {
@@ -13,7 +14,10 @@ void register_analyze(CLI::App& app) {
       "MSD, diffusion coefficients, power law, stability and bottom height from intruder bags");
   cmd->add_option("bags", opt->inputs, "Bag files or folders (searched recursively for *.bag)")
       ->required();
-  cmd->add_option("--out", opt->out, "Output folder for the CSV files and report.txt")->required();
+  cmd->add_option("--out", opt->out,
+                  "Output folder for the CSV files and report.txt (replaced as a whole)")
+      ->required()
+      ->check(kNonEmptyPath);
   cmd->add_option("--fit-start", opt->fit_start_s, "Start of the D fit window, s since insertion")
       ->capture_default_str();
   cmd->add_option("--fit-end", opt->fit_end_s, "End of the D fit window, s since insertion")
@@ -41,6 +45,9 @@ void register_analyze(CLI::App& app) {
          "Bottom height averaged over t >= this many s since insertion (0: the whole life)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--strict", opt->strict,
+                "Fail (exit 1) when any file fails its manifest checksum or the structural check, "
+                "or cannot be read (default: skip it and list it in the report)");
   cmd->callback([opt]() { experiment::analyze_ensemble(*opt); });
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "option_checks.hpp"
 #include "vibrobed/analysis/csv.hpp"
 #include "vibrobed/experiment/run_summary.hpp"
 #include "vibrobed/io/presets.hpp"
@@ -17,11 +18,16 @@
 
 namespace vibrobed::cli {
 
+namespace {
+constexpr double kMaxChecks = 1e7;     // invariant checks per run (each is O(N^2) at worst)
+constexpr double kMaxSnapshots = 1e6;  // bed snapshots in --trajectory-csv
+}  // namespace
+
 void register_run(CLI::App& app) {
   struct Options {
     std::string scene;
     double duration = -1.0;
-    long long seed = -1;
+    std::string seed;  // empty: the scene's
     bool json = false;
     std::vector<std::string> sets;
     std::string preset;
@@ -35,9 +41,9 @@ void register_run(CLI::App& app) {
       ->required();
   cmd->add_option("--duration", opt->duration,
                   "Simulated seconds (default: the scene's run.duration_s)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", opt->seed,
-                  "Seed of the initial velocities (default: the scene's initial.seed)");
+      ->check(kFinitePositive);
+  CLI::Option* seed_opt = cmd->add_option(
+      "--seed", opt->seed, "Seed of the initial velocities (default: the scene's initial.seed)");
   cmd->add_option("--set", opt->sets,
                   "Override a scene key, e.g. --set vibration.gamma=4 (repeatable)");
   cmd->add_option("--preset", opt->preset,
@@ -46,21 +52,35 @@ void register_run(CLI::App& app) {
   cmd->add_flag("--json", opt->json, "Print the summary as one JSON object");
   cmd->add_option("--trajectory-csv", opt->trajectory_csv,
                   "Also write the Fig. 1 trajectory CSV: floor and intruder rows at the scene's "
-                  "output.intruder_rate_hz, bed snapshots every --snapshot-every");
+                  "output.intruder_rate_hz, bed snapshots every --snapshot-every")
+      ->check(kNonEmptyPath);
   cmd->add_option("--snapshot-every", opt->snapshot_every,
                   "Seconds between bed snapshots in --trajectory-csv (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(kFiniteNonNegative);
   cmd->add_option("--check-every", opt->check_every,
                   "Debug: check the invariants (overlaps, floor, ceiling, walls, NaN, energy) "
                   "every S simulated seconds; exit status 4 when one is violated")
-      ->check(CLI::NonNegativeNumber);
-  cmd->callback([opt]() {
+      ->check(kFiniteNonNegative);
+  cmd->callback([opt, seed_opt]() {
     Scene scene = load_scene_file(opt->scene);
-    if (opt->seed >= 0) scene.seed = static_cast<std::uint64_t>(opt->seed);
+    if (seed_opt->count() > 0) scene.seed = parse_seed(opt->seed, "--seed");
     if (!opt->preset.empty()) apply_preset(scene, opt->preset);
     apply_overrides(scene, opt->sets);
     const double duration = opt->duration > 0.0 ? opt->duration : scene.duration_s;
+    // Bounds that keep a run finite: 1e-300 s between checks would never end.
+    if (opt->check_every > 0.0 && !(duration / opt->check_every <= kMaxChecks))
+      throw std::invalid_argument(fmt::format(
+          "--check-every {:.3g}: {:.3g} checks over {:g} s; at most {:.0f} (--check-every >= "
+          "{:.3g} s)",
+          opt->check_every, duration / opt->check_every, duration, kMaxChecks,
+          duration / kMaxChecks));
+    if (opt->snapshot_every > 0.0 && !(duration / opt->snapshot_every <= kMaxSnapshots))
+      throw std::invalid_argument(
+          fmt::format("--snapshot-every {:.3g}: {:.3g} snapshots over {:g} s; at most {:.0f} "
+                      "(--snapshot-every >= {:.3g} s)",
+                      opt->snapshot_every, duration / opt->snapshot_every, duration, kMaxSnapshots,
+                      duration / kMaxSnapshots));
     using namespace experiment;
     RunSummary s;
     if (opt->check_every > 0.0) {

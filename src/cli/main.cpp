@@ -4,7 +4,10 @@
 #include <exception>
 
 #include "commands.hpp"
+#include "exit_codes.hpp"
 #include "parse.hpp"
+#include "vibrobed/experiment/interrupt.hpp"
+#include "vibrobed/experiment/io_fault.hpp"
 
 #ifdef VIBROBED_WITH_BAG
 #include "vibrobed/bag/bag_trajectory.hpp"
@@ -24,11 +27,20 @@ int main(int argc, char** argv) {
   vibrobed::cli::register_tradeoff(app);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a command's own status (exit_codes.hpp)
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help prints and exits 0; every usage error is kExitBadInput (CLI11's own codes vary).
+    return app.exit(e) == 0 ? vibrobed::cli::kExitOk : vibrobed::cli::kExitBadInput;
+  } catch (const vibrobed::experiment::Interrupted& e) {
+    fmt::print(stderr, "vibrobed: {}\n", e.what());
+    return 128 + e.signal();  // kExitSigint, kExitSigterm
+  } catch (const vibrobed::experiment::IoFault& e) {
+    fmt::print(stderr, "vibrobed: I/O error: {}\n", e.what());
+    return vibrobed::cli::kExitIoFault;
   } catch (const std::exception& e) {
     fmt::print(stderr, "vibrobed: error: {}\n", e.what());
-    return 1;
+    return vibrobed::cli::kExitBadInput;
   }
   return 0;
 }

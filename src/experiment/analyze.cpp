@@ -30,6 +30,9 @@
 #include "vibrobed/analysis/power_law_fit.hpp"
 #include "vibrobed/analysis/stability.hpp"
 #include "vibrobed/analysis/stats.hpp"
+#include "vibrobed/experiment/atomic_output.hpp"
+#include "vibrobed/experiment/bag_check.hpp"
+#include "vibrobed/experiment/manifest.hpp"
 #include "vibrobed/experiment/seed.hpp"
 #include "vibrobed/experiment/trajectory.hpp"
 #include "vibrobed/io/scene_loader.hpp"
@@ -147,6 +150,37 @@ void note_scene(SceneInfo& info, const std::string& bag, const std::string& yaml
   }
 }
 
+/// Why `path` must not be parsed, or "" when it may: where an experiment folder's manifest
+/// (in the file's folder or the one above it) exists, the file must be listed there with its
+/// SHA-256; a bag must then pass the structural check (rosbag's parser trusts record lengths).
+std::string integrity_problem(const std::string& path,
+                              std::map<fs::path, std::optional<Manifest>>& manifests) {
+  const fs::path file = fs::absolute(path).lexically_normal();
+  for (const fs::path& folder : {file.parent_path(), file.parent_path().parent_path()}) {
+    auto it = manifests.find(folder);
+    if (it == manifests.end()) {
+      try {
+        it = manifests.emplace(folder, Manifest::load(folder)).first;
+      } catch (const std::exception& e) {
+        return fmt::format("its folder's manifest is unreadable ({})", e.what());
+      }
+    }
+    if (!it->second) continue;
+    const std::string rel = file.lexically_relative(folder).generic_string();
+    const fs::path where = folder / Manifest::kFileName;
+    if (!it->second->trials.count(rel))
+      return fmt::format("not listed in {} (an unfinished or foreign trial)", where.string());
+    if (!it->second->verified(folder, rel))
+      return fmt::format("SHA-256 or size differs from {}", where.string());
+    break;  // the nearest manifest decides
+  }
+  if (file.extension() == ".bag") {
+    const BagCheck c = check_bag_structure(file);
+    if (!c.ok) return "structural check: " + c.reason;
+  }
+  return "";
+}
+
 /// Reads one file's intruder samples into `trials` and its scene into `info`.
 /// Returns the number of samples with present = true.
 std::size_t read_file(const std::string& path, std::map<TrialKey, TrialData>& trials,
@@ -217,6 +251,7 @@ struct Analysis {
   std::map<TrialKey, TrialData> trials;
   SceneInfo info;
   int empty_bags = 0;
+  std::vector<std::pair<std::string, std::string>> skipped;  ///< file, reason
   double W = 0.0;
   double d0 = 0.0;
   double f_hz = 0.0;
@@ -258,14 +293,40 @@ void read_inputs(const AnalyzeOptions& opt, Analysis& a) {
   bags = collect_files(opt.inputs);
 
   empty_bags = 0;
+  std::map<fs::path, std::optional<Manifest>> manifests;
   for (const std::string& b : bags) {
-    if (read_file(b, trials, info) == 0) {
+    std::string problem = integrity_problem(b, manifests);
+    std::size_t present = 0;
+    if (problem.empty()) {
+      std::map<TrialKey, TrialData> one;  // merged only when the whole file reads
+      try {
+        present = read_file(b, one, info);
+        trials.merge(one);
+      } catch (const std::runtime_error& e) {
+        problem = e.what();
+        const std::string prefix = "analyze: " + b + ": ";
+        if (problem.rfind(prefix, 0) == 0) problem = problem.substr(prefix.size());
+      }
+    }
+    if (!problem.empty()) {
+      a.skipped.emplace_back(b, problem);
+      fmt::print(stderr, "analyze: {}: {}: {}\n", opt.strict ? "error" : "skipped", b, problem);
+      continue;
+    }
+    if (present == 0) {
       ++empty_bags;
       fmt::print(stderr, "analyze: warning: {}: the intruder is never present; skipped\n", b);
     }
   }
+  if (opt.strict && !a.skipped.empty())
+    throw std::runtime_error(
+        fmt::format("analyze: --strict: {} of {} file(s) failed the integrity check or could not "
+                    "be read (first: {})",
+                    a.skipped.size(), bags.size(), a.skipped.front().first));
   if (trials.empty())
-    throw std::runtime_error("analyze: no intruder samples with present = true in any bag");
+    throw std::runtime_error(fmt::format(
+        "analyze: no intruder samples with present = true in any bag ({} skipped as unreadable)",
+        a.skipped.size()));
   fmt::print(stderr, "analyze: read {} bag(s), {} trial(s)\n", bags.size(), trials.size());
 
   W = info.found ? info.width_m : Scene{}.width_m();
@@ -451,6 +512,11 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
   line("vibrobed analyze report");
   line(fmt::format("bags: {} ({} without a present intruder), trials: {}, intruder types: {}",
                    bags.size(), empty_bags, trials.size(), types.size()));
+  if (!a.skipped.empty()) {
+    line(fmt::format("SKIPPED {} file(s) that failed the integrity check or could not be read:",
+                     a.skipped.size()));
+    for (const auto& [file, reason] : a.skipped) line(fmt::format("  {}: {}", file, reason));
+  }
   if (info.found) {
     line(
         fmt::format("scene (run_info of {}): W = {:.4g} m = {:g} d0, d0 = {:.4g} m, f = {:g} Hz, "
@@ -607,17 +673,31 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
 }  // namespace
 
 void analyze_ensemble(const AnalyzeOptions& opt) {
+  if (opt.out.empty()) throw std::invalid_argument("analyze: --out: empty folder name");
   Analysis a;
   read_inputs(opt, a);
   fit_types(opt, a);
   fit_laws(opt, a);
-  write_tables(opt, a);
-  const std::string rep = make_report(opt, a);
-  const fs::path report = fs::path(opt.out) / "report.txt";
-  {
+  // Everything goes into a temporary sibling first, then replaces opt.out as a whole.
+  AnalyzeOptions staged = opt;
+  staged.out = make_temp_sibling(opt.out).string();
+  std::string rep;
+  try {
+    write_tables(staged, a);
+    rep = make_report(opt, a);
+    const fs::path report = fs::path(staged.out) / "report.txt";
     std::ofstream os(report);
-    if (!os) throw std::runtime_error(fmt::format("cannot open '{}' for writing", report.string()));
     os << rep;
+    os.close();
+    if (!os)
+      throw std::runtime_error(fmt::format("cannot write '{}' (disk full?)", report.string()));
+    publish_folder(staged.out, opt.out,
+                   {"msd.csv", "diffusion.csv", "fit.csv", "stability.csv", "report.txt"},
+                   "report.txt");
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(staged.out, ec);
+    throw;
   }
   fmt::print("{}", rep);
 }

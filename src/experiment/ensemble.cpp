@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -11,6 +12,8 @@
 
 #include "vibrobed/core/engine.hpp"
 #include "vibrobed/experiment/insertion.hpp"
+#include "vibrobed/experiment/interrupt.hpp"
+#include "vibrobed/experiment/io_fault.hpp"
 #include "vibrobed/experiment/parallel.hpp"
 #include "vibrobed/experiment/sampling.hpp"
 #include "vibrobed/experiment/seed.hpp"
@@ -99,6 +102,8 @@ TrialRecord run_intruder_trial(const EnsembleSpec& spec, const TrialSpec& trial)
   const SampleSchedule schedule(rec.inserted_at_s, duration, 1.0 / scene.intruder_rate_hz);
   rec.samples.reserve(static_cast<std::size_t>(schedule.count()));
   sample(engine, schedule, [&] {
+    if (const int sig = interrupt_signal())  // SIGINT/SIGTERM: no file for this trial
+      throw Interrupted(sig, "interrupted");
     rec.samples.push_back(intruder_sample(engine, static_cast<std::uint32_t>(trial.index)));
   });
   return rec;
@@ -249,12 +254,25 @@ EnsembleSummary EnsembleRunner::run() {
   if (!failure_log_)
     throw std::runtime_error(fmt::format("cannot open '{}' for writing", sum.failure_log.string()));
   Progress progress(todo.size(), "trials", 1.0, options_.progress);
+  // Faults (io_fault.hpp) and signals (interrupt.hpp) stop the run: no later trial starts, a
+  // trial in progress leaves no file, the finished ones are in the manifest for a resume.
+  const InterruptGuard interrupt_guard;
+  std::atomic<bool> stop{false};
+  std::string fault;  // the first I/O fault, under log_mutex_
   for_each_parallel(todo.size(), sum.jobs, [&](std::size_t i) {
+    if (stop.load() || interrupt_signal() != 0) return;
     bool ok = true;
     try {
       const std::unique_ptr<TrajectoryWriter> writer = backend_.make_writer();
       execute(todo[i], *writer);
       finished(todo[i]);
+    } catch (const Interrupted&) {
+      return;  // not a failure: run again on resume
+    } catch (const IoFault& e) {
+      std::lock_guard<std::mutex> lock(log_mutex_);
+      if (fault.empty()) fault = e.what();
+      stop.store(true);
+      return;
     } catch (const std::exception& e) {
       ok = false;
       failed(todo[i], e.what());
@@ -262,10 +280,23 @@ EnsembleSummary EnsembleRunner::run() {
     progress.tick(!ok);
   });
   progress.finish();
-  {
+  try {
     std::lock_guard<std::mutex> guard(manifest_mutex_);
     save_manifest(true);
+  } catch (const std::exception& e) {
+    if (fault.empty()) fault = e.what();  // the previous manifest stays valid (atomic save)
   }
+  const std::size_t kept = manifest_.trials.size();
+  if (!fault.empty())
+    throw IoFault(fmt::format(
+        "{}; stopped, {} finished trial(s) are in the manifest: free space or fix the folder and "
+        "run the same command again to resume",
+        fault, kept));
+  if (const int sig = interrupt_signal())
+    throw Interrupted(sig, fmt::format("interrupted by signal {} after {} new trial(s); {} "
+                                       "finished trial(s) are in the manifest: run the same "
+                                       "command again to resume",
+                                       sig, progress.finished(), kept));
   sum.ran = progress.finished();
   sum.failed = progress.failed();
   sum.wall_s = progress.elapsed_s();

@@ -25,10 +25,15 @@ struct AnalyzeOptions {
   int min_trials = 2;
   double law_min_diameter = 0.0;
   double height_start_s = 0.0;
+  /// false: a file that fails its manifest checksum, the structural check or the reader is
+  /// skipped and listed in the report; true: any such file is an error.
+  bool strict = false;
 };
 
-/// Writes msd.csv, diffusion.csv, fit.csv, stability.csv and report.txt into opt.out and
-/// prints the report. Throws std::invalid_argument / std::runtime_error with one line.
+/// Writes msd.csv, diffusion.csv, fit.csv, stability.csv and report.txt into a temporary
+/// folder next to opt.out, then swaps it in (renameat2 RENAME_EXCHANGE), so opt.out never holds
+/// half an old and half a new report; prints the report. Throws std::invalid_argument /
+/// std::runtime_error with one line.
 void analyze_ensemble(const AnalyzeOptions& opt);
 
 }  // namespace vibrobed::experiment
