@@ -100,7 +100,14 @@ class BagWriter : public experiment::TrajectoryWriter {
         if (!closed) (void)bag.release();
         std::error_code ec;
         fs::remove(tmp, ec);
-        throw experiment::IoFault(fmt::format("cannot write '{}': {}", tmp.string(), e.what()));
+        // rosbag's messages ("Error seeking") do not say why; the usual reason is a full disk.
+        const fs::space_info room = fs::space(tmp.parent_path(), ec);
+        const std::string why =
+            !ec && room.available < (1u << 16)
+                ? fmt::format(" (no space left on device: {} bytes free)", room.available)
+                : std::string();
+        throw experiment::IoFault(
+            fmt::format("cannot write '{}': {}{}", tmp.string(), e.what(), why));
       }
     }
     std::error_code ec;

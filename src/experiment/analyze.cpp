@@ -151,12 +151,15 @@ void note_scene(SceneInfo& info, const std::string& bag, const std::string& yaml
 }
 
 /// Why `path` must not be parsed, or "" when it may: where an experiment folder's manifest
-/// (in the file's folder or the one above it) exists, the file must be listed there with its
-/// SHA-256; a bag must then pass the structural check (rosbag's parser trusts record lengths).
+/// (in the file's folder or one of the three above it) exists, the file must be listed there with
+/// its SHA-256; a bag must then pass the structural check (rosbag's parser trusts record lengths).
 std::string integrity_problem(const std::string& path,
                               std::map<fs::path, std::optional<Manifest>>& manifests) {
   const fs::path file = fs::absolute(path).lexically_normal();
-  for (const fs::path& folder : {file.parent_path(), file.parent_path().parent_path()}) {
+  // The nearest manifest in the file's folder or up to three above (folder/bags/d1_m1/x.bag).
+  fs::path folder = file;
+  for (int up = 0; up < 4 && folder.has_relative_path(); ++up) {
+    folder = folder.parent_path();
     auto it = manifests.find(folder);
     if (it == manifests.end()) {
       try {

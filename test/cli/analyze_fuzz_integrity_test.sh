@@ -18,7 +18,8 @@ rm -rf "$SCRATCH"
 mkdir -p "$SCRATCH"
 EXP=$SCRATCH/exp
 "$BIN" experiment --scene config/main_experiment.yaml --trials 2 --diameters 1,3 --masses 1 \
-  --duration 0.8 --seed 5 --jobs 2 --out "$EXP" > /dev/null 2> "$SCRATCH/exp.err" ||
+  --duration 0.8 --seed 5 --jobs 2 --set collapse.model=tc --set collapse.tc_s=1e-5 \
+  --set collapse.v_rebound_mps=1e-2 --out "$EXP" > /dev/null 2> "$SCRATCH/exp.err" ||
   { tail -3 "$SCRATCH/exp.err" >&2; fail "experiment failed"; }
 mapfile -t BAGS < <(find "$EXP/bags" -name '*.bag' | sort)
 [ "${#BAGS[@]}" = 4 ] || fail "expected 4 bags, got ${#BAGS[@]}"

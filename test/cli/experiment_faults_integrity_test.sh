@@ -18,8 +18,9 @@ fail() {
 }
 rm -rf "$SCRATCH"
 mkdir -p "$SCRATCH"
-ARGS=(experiment --scene config/main_experiment.yaml --trials 6 --diameters 1,3 --masses 1
-  --duration 0.8 --seed 9 --jobs 2)
+ARGS=(experiment --scene config/main_experiment.yaml --trials 20 --diameters 1,3 --masses 1
+  --duration 0.8 --seed 9 --jobs 2 --set collapse.model=tc --set collapse.tc_s=1e-5
+  --set collapse.v_rebound_mps=1e-2)
 sums() { (cd "$1/bags" && find . -name '*.bag' | sort | xargs sha256sum); }
 
 "$BIN" "${ARGS[@]}" --out "$SCRATCH/clean" > /dev/null 2> "$SCRATCH/clean.err" ||
@@ -27,7 +28,7 @@ sums() { (cd "$1/bags" && find . -name '*.bag' | sort | xargs sha256sum); }
 
 # 1. SIGINT after 1.5 s (the clean run takes several seconds on this machine).
 rc=0
-timeout -s INT 1.5 "$BIN" "${ARGS[@]}" --out "$SCRATCH/int" > /dev/null 2> "$SCRATCH/int.err" || rc=$?
+timeout --preserve-status -s INT 1.5 "$BIN" "${ARGS[@]}" --out "$SCRATCH/int" > /dev/null 2> "$SCRATCH/int.err" || rc=$?
 if [ "$rc" = 0 ]; then
   echo "experiment_faults_integrity_test: note: the run finished before SIGINT; interrupt not exercised"
 else
@@ -39,7 +40,7 @@ n_before=$(find "$SCRATCH/int/bags" -name '*.bag' | wc -l)
 "$BIN" "${ARGS[@]}" --out "$SCRATCH/int" > /dev/null 2> "$SCRATCH/resume.err" ||
   { tail -3 "$SCRATCH/resume.err" >&2; fail "resume failed"; }
 [ "$(sums "$SCRATCH/int")" = "$(sums "$SCRATCH/clean")" ] || fail "resumed bags differ from the uninterrupted run's"
-echo "experiment_faults_integrity_test: SIGINT: exit $rc with $n_before of 12 bags; resume identical"
+echo "experiment_faults_integrity_test: SIGINT: exit $rc with $n_before of 40 bags; resume identical"
 
 # 2. Full disk.
 MNT=$SCRATCH/small
@@ -52,7 +53,7 @@ trap 'umount "$MNT" 2>/dev/null || true' EXIT
 rc=0
 timeout -s KILL 120 "$BIN" "${ARGS[@]}" --out "$MNT/exp" > "$SCRATCH/full.out" 2> "$SCRATCH/full.err" || rc=$?
 [ "$rc" = 5 ] || fail "full disk: exit $rc, expected 5: $(tail -3 "$SCRATCH/full.err")"
-grep -q "^vibrobed: I/O error: .*No space left on device" "$SCRATCH/full.err" ||
+grep -q "^vibrobed: I/O error: cannot write .*\.bag\.tmp.*no space left on device" "$SCRATCH/full.err" ||
   fail "full disk: no one-line I/O error: $(tail -3 "$SCRATCH/full.err")"
 [ ! -s "$SCRATCH/full.out" ] || fail "full disk: a summary was printed: $(cat "$SCRATCH/full.out")"
 [ -z "$(find "$MNT/exp" -name '*.tmp')" ] || fail "full disk: temporary files left"
