@@ -179,7 +179,7 @@ std::string integrity_problem(const std::string& path,
   }
   if (file.extension() == ".bag") {
     const BagCheck c = check_bag_structure(file);
-    if (!c.ok) return "structural check: " + c.reason;
+    if (!c.ok) return "cannot read bag: structural check: " + c.reason;
   }
   return "";
 }
@@ -313,7 +313,6 @@ void read_inputs(const AnalyzeOptions& opt, Analysis& a) {
     }
     if (!problem.empty()) {
       a.skipped.emplace_back(b, problem);
-      fmt::print(stderr, "analyze: {}: {}: {}\n", opt.strict ? "error" : "skipped", b, problem);
       continue;
     }
     if (present == 0) {
@@ -321,15 +320,23 @@ void read_inputs(const AnalyzeOptions& opt, Analysis& a) {
       fmt::print(stderr, "analyze: warning: {}: the intruder is never present; skipped\n", b);
     }
   }
+  // One line when nothing can be analysed; else one line per skipped file, then the report.
+  const auto first_skip = [&] {
+    const auto& [file, reason] = a.skipped.front();
+    return a.skipped.size() == 1
+               ? fmt::format("{}: {}", file, reason)
+               : fmt::format("{} files, first {}: {}", a.skipped.size(), file, reason);
+  };
   if (opt.strict && !a.skipped.empty())
-    throw std::runtime_error(
-        fmt::format("analyze: --strict: {} of {} file(s) failed the integrity check or could not "
-                    "be read (first: {})",
-                    a.skipped.size(), bags.size(), a.skipped.front().first));
-  if (trials.empty())
     throw std::runtime_error(fmt::format(
-        "analyze: no intruder samples with present = true in any bag ({} skipped as unreadable)",
-        a.skipped.size()));
+        "analyze: --strict: {} of {} file(s) failed the integrity check or could not be read ({})",
+        a.skipped.size(), bags.size(), first_skip()));
+  if (trials.empty()) {
+    if (!a.skipped.empty()) throw std::runtime_error("analyze: " + first_skip());
+    throw std::runtime_error("analyze: no intruder samples with present = true in any bag");
+  }
+  for (const auto& [file, reason] : a.skipped)
+    fmt::print(stderr, "analyze: skipped: {}: {}\n", file, reason);
   fmt::print(stderr, "analyze: read {} bag(s), {} trial(s)\n", bags.size(), trials.size());
 
   W = info.found ? info.width_m : Scene{}.width_m();

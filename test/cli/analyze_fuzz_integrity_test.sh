@@ -46,7 +46,7 @@ grep -q "bags: 4 " "$SCRATCH/an/report.txt" || fail "report is not the new one"
 rc=0
 "$BIN" analyze "$EXP" --out "$SCRATCH/an_strict" --strict > /dev/null 2> "$SCRATCH/strict.err" || rc=$?
 [ "$rc" = 1 ] || fail "--strict exited $rc, expected 1"
-grep -q -- "--strict: 1 of 4 file(s) failed" "$SCRATCH/strict.err" || fail "strict message: $(cat "$SCRATCH/strict.err")"
+grep -q -- "--strict: 1 of 4 file(s) failed the integrity check" "$SCRATCH/strict.err" || fail "strict message: $(cat "$SCRATCH/strict.err")"
 [ ! -e "$SCRATCH/an_strict" ] || fail "--strict error left an output folder"
 ls -d "$SCRATCH"/an*.tmp-* 2> /dev/null && fail "a temporary output folder was left"
 
