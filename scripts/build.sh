@@ -8,4 +8,6 @@ export PATH=/usr/bin:/bin:$PATH   # Debian's python3 (catkin_pkg, empy), not a p
 BUILD=${VIBROBED_BUILD_DIR:-build-release}
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release "$@" > "$BUILD.configure.log" 2>&1 || {
   cat "$BUILD.configure.log"; exit 1; }
+# catkin tools (catkin_lint, catkin build) must not take the build folder for package content.
+touch "$BUILD/CATKIN_IGNORE"
 cmake --build "$BUILD" -- -j"$(nproc)"
