@@ -122,9 +122,9 @@ expect_error() {  # expect_error PATTERN ARGS...
   grep -q "$pattern" "$SCRATCH/err.txt" || fail "analyze $*: error '$(cat "$SCRATCH/err.txt")' lacks '$pattern'"
 }
 mkdir -p "$SCRATCH/empty"
-expect_error "no .bag files" "$SCRATCH/empty"
+expect_error "no .bag" "$SCRATCH/empty"  # "no .bag/.h5 files in ...": every format this build reads
 expect_error "no such file" "$SCRATCH/does_not_exist.bag"
-head -c 4096 /dev/urandom > "$SCRATCH/garbage.bag"
+yes "not a bag" | head -c 4096 > "$SCRATCH/garbage.bag"  # deterministic garbage
 expect_error "cannot read bag" "$SCRATCH/garbage.bag"
 if command -v rosbag > /dev/null; then
   first_bag=$(find "$SCRATCH/exp/bags" -name '*.bag' | sort | head -1)
