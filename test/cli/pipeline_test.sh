@@ -124,7 +124,7 @@ expect_error() {  # expect_error PATTERN ARGS...
 mkdir -p "$SCRATCH/empty"
 expect_error "no .bag" "$SCRATCH/empty"  # "no .bag/.h5 files in ...": every format this build reads
 expect_error "no such file" "$SCRATCH/does_not_exist.bag"
-yes "not a bag" | head -c 4096 > "$SCRATCH/garbage.bag"  # deterministic garbage
+{ yes "not a bag" || true; } | head -c 4096 > "$SCRATCH/garbage.bag"  # deterministic garbage (yes ends by SIGPIPE)
 expect_error "cannot read bag" "$SCRATCH/garbage.bag"
 if command -v rosbag > /dev/null; then
   first_bag=$(find "$SCRATCH/exp/bags" -name '*.bag' | sort | head -1)
