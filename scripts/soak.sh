@@ -14,7 +14,8 @@
 #   NODE_NICE (10: the node, the one CPU-heavy process, runs below the recorder and the
 #   subscriber; start the script itself WITHOUT nice, or the consumers starve, see docs/ros.md),
 #   VIBROBED_BUILD_DIR (build-release), SOAK_NO_BUILD=1 (do not build vibrobed_node and
-#   soak_monitor first).
+#   soak_monitor first), SOAK_RTF (0: as fast as possible; the test suite uses 2, a rate the
+#   recorder and the subscriber keep up with on a loaded machine, so its counts are exact).
 # Exit: 0 every check passed, 1 a check failed, 2 bad usage or the setup failed.
 set -eo pipefail
 cd "$(dirname "$0")/.."
@@ -87,7 +88,7 @@ PIDS+=("$RECORD_PID")
 # The node waits for subscribers to /clock, ~intruder/state, ~bed_state and ~performance, so
 # neither the bag nor the subscriber misses the first samples.
 nice -n "$NODE_NICE" "$BUILD/devel/lib/vibrobed/vibrobed_node" __name:=vibrobed \
-  _scene:="$SCENE" _real_time_factor:=0 _wait_for_subscribers:=true \
+  _scene:="$SCENE" _real_time_factor:="${SOAK_RTF:-0}" _wait_for_subscribers:=true \
   _intruder_rate_hz:=$INTRUDER_RATE_HZ _bed_state_rate_hz:=$BED_STATE_RATE_HZ \
   _clock_rate_hz:=$CLOCK_RATE_HZ > "$OUT/node.log" 2>&1 &
 NODE_PID=$!
@@ -99,7 +100,7 @@ PIDS+=("$NODE_PID")
 MONITOR_PID=$!
 PIDS+=("$MONITOR_PID")
 
-echo "soak.sh: $DURATION_S s wall at real_time_factor 0, scene $SCENE, results in $OUT"
+echo "soak.sh: $DURATION_S s wall at real_time_factor ${SOAK_RTF:-0}, scene $SCENE, results in $OUT"
 [ "$(nice)" -le 0 ] || echo "soak.sh: warning: running at niceness $(nice): the recorder and the" \
   "subscriber may starve under load and drop messages; the node is niced by NODE_NICE already" >&2
 START=$(date +%s.%N)
@@ -145,8 +146,9 @@ def check(ok, text):
     if not ok:
         failures.append(text)
 
-lines.append("scene %s, %.0f s wall at real_time_factor 0, final /clock %.3f s (%.2f x real time)"
-             % (os.path.basename(scene), duration_s, final_clock_s, final_clock_s / duration_s))
+lines.append("scene %s, %.0f s wall at real_time_factor %s, final /clock %.3f s (%.2f x real time)"
+             % (os.path.basename(scene), duration_s, os.environ.get("SOAK_RTF", "0"),
+                final_clock_s, final_clock_s / duration_s))
 check(node_rc == 0, "node exit code %d after SIGINT" % node_rc)
 check(int(mon["clock_backwards"]) == 0,
       "/clock: %s ticks received, %s steps backwards" % (mon["clock_ticks"], mon["clock_backwards"]))
