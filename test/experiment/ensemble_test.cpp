@@ -15,6 +15,7 @@
 
 #include <unistd.h>
 
+#include "test_util.hpp"
 #include "vibrobed/experiment/ensemble.hpp"
 #include "vibrobed/experiment/trajectory.hpp"
 
@@ -23,75 +24,17 @@ namespace fs = std::filesystem;
 namespace vibrobed::experiment {
 namespace {
 
-// A text backend: header line, then one line per sample, every double with 17 digits (so
-// equal files mean bit-identical trajectories). Atomic like every backend: temp + rename.
-class TextWriter : public TrajectoryWriter {
- public:
-  void write(const fs::path& path, const TrialRecord& t) override {
-    const fs::path tmp = path.string() + ".tmp";
-    {
-      std::ofstream os(tmp);
-      char buf[128];
-      std::snprintf(buf, sizeof buf, "seed %llu inserted %.17g samples %zu\n",
-                    static_cast<unsigned long long>(t.seed), t.inserted_at_s, t.samples.size());
-      os << buf;
-      for (const IntruderSample& s : t.samples) {
-        std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g %u\n", s.t_s, s.x_unwrapped_m,
-                      s.y_m, s.diameter_ratio, s.trial);
-        os << buf;
-      }
-      if (!os) throw std::runtime_error("cannot write " + tmp.string());
-    }
-    fs::rename(tmp, path);
-  }
-};
-
+using test_support::slurp;
+using test_support::small_spec;
+using test_support::trial_files;
 const StorageBackend& text_backend() {
-  static const bool registered = [] {
-    StorageBackend b;
-    b.name = "text-test";
-    b.extension = ".txt";
-    b.make_writer = [] { return std::make_unique<TextWriter>(); };
-    register_backend(b);
-    return true;
-  }();
-  (void)registered;
-  return backend("text-test");
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-EnsembleSpec small_spec() {
-  EnsembleSpec spec;
-  Scene& s = spec.base;
-  s.name = "small";
-  s.width_d0 = 12;
-  s.num_granules = 24;
-  s.ceiling_d0 = 60;
-  s.intruder.height_d0 = 20;
-  s.intruder.insert_time_s = 0.05;
-  s.intruder_rate_hz = 100;
-  spec.scene_file = "small.yaml";
-  spec.duration_s = 0.25;
-  spec.diameters = {1, 3};
-  spec.masses = {1, 2};
-  spec.trials_per_type = 3;
-  spec.master_seed = 11;
-  return spec;
+  return test_support::text_backend("text-test");
 }
 
 class EnsembleTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("vibrobed_ensemble_test_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(root_);
+    root_ = test_support::scratch_path("vibrobed_ensemble_test");
     fs::create_directories(root_);
   }
   void TearDown() override { fs::remove_all(root_); }
@@ -106,12 +49,7 @@ class EnsembleTest : public ::testing::Test {
     EnsembleRunner r(small_spec(), o, text_backend());
     return r.run();
   }
-  std::map<std::string, std::string> files(const fs::path& out) {
-    std::map<std::string, std::string> m;
-    for (const auto& e : fs::recursive_directory_iterator(out / "bags"))
-      if (e.is_regular_file()) m[fs::relative(e.path(), out).string()] = slurp(e.path());
-    return m;
-  }
+  static std::map<std::string, std::string> files(const fs::path& out) { return trial_files(out); }
   fs::path root_;
 };
 

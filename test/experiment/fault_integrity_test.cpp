@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 
+#include "test_util.hpp"
 #include "vibrobed/experiment/ensemble.hpp"
 #include "vibrobed/experiment/interrupt.hpp"
 #include "vibrobed/experiment/io_fault.hpp"
@@ -26,21 +27,14 @@ namespace fs = std::filesystem;
 namespace vibrobed::experiment {
 namespace {
 
-// Plain text, 17 digits per double, temp + rename; fails like a full disk when `budget`
-// (trials it may still write) is exhausted: half a temp file is written, then removed.
+// The shared text format (test_support::trial_text), temp + rename; fails like a full disk when
+// `budget` (trials it may still write) is exhausted: half a temp file is written, then removed.
 class FaultyWriter : public TrajectoryWriter {
  public:
   explicit FaultyWriter(std::atomic<int>* budget) : budget_(budget) {}
   void write(const fs::path& path, const TrialRecord& t) override {
     const fs::path tmp = path.string() + ".tmp";
-    std::ostringstream text;
-    text << "seed " << t.seed << " samples " << t.samples.size() << "\n";
-    char buf[96];
-    for (const IntruderSample& s : t.samples) {
-      std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g\n", s.t_s, s.x_unwrapped_m, s.y_m);
-      text << buf;
-    }
-    const std::string bytes = text.str();
+    const std::string bytes = test_support::trial_text(t);
     const bool full = budget_ != nullptr && budget_->fetch_sub(1) <= 0;
     {
       std::ofstream os(tmp, std::ios::binary);
@@ -60,44 +54,16 @@ class FaultyWriter : public TrajectoryWriter {
 std::atomic<int>* g_budget = nullptr;  // nullptr: never full
 
 const StorageBackend& faulty_backend() {
-  static const bool registered = [] {
-    StorageBackend b;
-    b.name = "faulty-integrity-test";
-    b.extension = ".txt";
-    b.make_writer = [] { return std::make_unique<FaultyWriter>(g_budget); };
-    register_backend(b);
-    return true;
-  }();
-  (void)registered;
-  return backend("faulty-integrity-test");
+  return test_support::text_backend("faulty-integrity-test",
+                                    [] { return std::make_unique<FaultyWriter>(g_budget); });
 }
 
-EnsembleSpec small_spec() {
-  EnsembleSpec spec;
-  Scene& s = spec.base;
-  s.name = "small";
-  s.width_d0 = 12;
-  s.num_granules = 24;
-  s.ceiling_d0 = 60;
-  s.intruder.height_d0 = 20;
-  s.intruder.insert_time_s = 0.05;
-  s.intruder_rate_hz = 100;
-  spec.scene_file = "small.yaml";
-  spec.duration_s = 0.25;
-  spec.diameters = {1, 3};
-  spec.masses = {1, 2};
-  spec.trials_per_type = 3;
-  spec.master_seed = 11;
-  return spec;
-}
+using test_support::small_spec;
 
 class FaultIntegrityTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("vibrobed_fault_integrity_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(root_);
+    root_ = test_support::scratch_path("vibrobed_fault_integrity");
     fs::create_directories(root_);
     g_budget = nullptr;
   }
@@ -114,15 +80,7 @@ class FaultIntegrityTest : public ::testing::Test {
     return r.run();
   }
   static std::map<std::string, std::string> files(const fs::path& out) {
-    std::map<std::string, std::string> m;
-    for (const auto& e : fs::recursive_directory_iterator(out / "bags"))
-      if (e.is_regular_file()) {
-        std::ifstream in(e.path(), std::ios::binary);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        m[fs::relative(e.path(), out).generic_string()] = ss.str();
-      }
-    return m;
+    return test_support::trial_files(out);
   }
   fs::path root_;
 };

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "test_util.hpp"
 #include "vibrobed/experiment/ensemble.hpp"
 #include "vibrobed/experiment/manifest.hpp"
 #include "vibrobed/io/scene_loader.hpp"
@@ -19,65 +20,23 @@ namespace fs = std::filesystem;
 namespace vibrobed::experiment {
 namespace {
 
-// Same plain-text backend as ensemble_test.cpp, registered under its own name.
-class TextWriter : public TrajectoryWriter {
- public:
-  void write(const fs::path& path, const TrialRecord& t) override {
-    const fs::path tmp = path.string() + ".tmp";
-    {
-      std::ofstream os(tmp);
-      os.precision(17);
-      os << "seed " << t.seed << "\n";
-      for (const IntruderSample& s : t.samples) os << s.t_s << " " << s.x_unwrapped_m << "\n";
-    }
-    fs::rename(tmp, path);
-  }
-};
-
+using test_support::slurp;
 const StorageBackend& text_backend() {
-  static const bool registered = [] {
-    StorageBackend b;
-    b.name = "text-manifest-test";
-    b.extension = ".txt";
-    b.make_writer = [] { return std::make_unique<TextWriter>(); };
-    register_backend(b);
-    return true;
-  }();
-  (void)registered;
-  return backend("text-manifest-test");
+  return test_support::text_backend("text-manifest-test");
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
+/// The shared small ensemble, cut to 2 diameters x 1 mass x 2 trials of 0.2 s.
 EnsembleSpec small_spec() {
-  EnsembleSpec spec;
-  Scene& s = spec.base;
-  s.width_d0 = 12;
-  s.num_granules = 24;
-  s.ceiling_d0 = 60;
-  s.intruder.height_d0 = 20;
-  s.intruder.insert_time_s = 0.05;
+  EnsembleSpec spec = test_support::small_spec();
   spec.duration_s = 0.2;
-  spec.diameters = {1, 3};
   spec.masses = {1};
   spec.trials_per_type = 2;
-  spec.master_seed = 11;
   return spec;
 }
 
 class ManifestTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    out_ = fs::temp_directory_path() /
-           ("vibrobed_manifest_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(out_);
-  }
+  void SetUp() override { out_ = test_support::scratch_path("vibrobed_manifest_test"); }
   void TearDown() override { fs::remove_all(out_); }
   EnsembleSummary run(const EnsembleSpec& spec = small_spec(), bool restart = false) {
     RunnerOptions o;
