@@ -281,30 +281,22 @@ struct Analysis {
 
 /// Reads every trajectory file and the scene of the first one.
 void read_inputs(const AnalyzeOptions& opt, Analysis& a) {
-  auto& bags = a.bags;
-  auto& trials = a.trials;
-  auto& info = a.info;
-  auto& empty_bags = a.empty_bags;
-  auto& W = a.W;
-  auto& d0 = a.d0;
-  auto& f_hz = a.f_hz;
-  auto& lambda_m = a.lambda_m;
   if (!(opt.fit_end_s > opt.fit_start_s) || opt.fit_start_s < 0.0)
     throw std::invalid_argument(
         fmt::format("analyze: --fit-start {} / --fit-end {}: need 0 <= start < end",
                     opt.fit_start_s, opt.fit_end_s));
-  bags = collect_files(opt.inputs);
+  a.bags = collect_files(opt.inputs);
 
-  empty_bags = 0;
+  a.empty_bags = 0;
   std::map<fs::path, std::optional<Manifest>> manifests;
-  for (const std::string& b : bags) {
+  for (const std::string& b : a.bags) {
     std::string problem = integrity_problem(b, manifests);
     std::size_t present = 0;
     if (problem.empty()) {
       std::map<TrialKey, TrialData> one;  // merged only when the whole file reads
       try {
-        present = read_file(b, one, info);
-        trials.merge(one);
+        present = read_file(b, one, a.info);
+        a.trials.merge(one);
       } catch (const std::runtime_error& e) {
         problem = e.what();
         const std::string prefix = "analyze: " + b + ": ";
@@ -316,7 +308,7 @@ void read_inputs(const AnalyzeOptions& opt, Analysis& a) {
       continue;
     }
     if (present == 0) {
-      ++empty_bags;
+      ++a.empty_bags;
       fmt::print(stderr, "analyze: warning: {}: the intruder is never present; skipped\n", b);
     }
   }
@@ -330,35 +322,29 @@ void read_inputs(const AnalyzeOptions& opt, Analysis& a) {
   if (opt.strict && !a.skipped.empty())
     throw std::runtime_error(fmt::format(
         "analyze: --strict: {} of {} file(s) failed the integrity check or could not be read ({})",
-        a.skipped.size(), bags.size(), first_skip()));
-  if (trials.empty()) {
+        a.skipped.size(), a.bags.size(), first_skip()));
+  if (a.trials.empty()) {
     if (!a.skipped.empty()) throw std::runtime_error("analyze: " + first_skip());
     throw std::runtime_error("analyze: no intruder samples with present = true in any bag");
   }
   for (const auto& [file, reason] : a.skipped)
     fmt::print(stderr, "analyze: skipped: {}: {}\n", file, reason);
-  fmt::print(stderr, "analyze: read {} bag(s), {} trial(s)\n", bags.size(), trials.size());
+  fmt::print(stderr, "analyze: read {} bag(s), {} trial(s)\n", a.bags.size(), a.trials.size());
 
-  W = info.found ? info.width_m : Scene{}.width_m();
-  d0 = info.found ? info.granule_diameter_m : Scene{}.granule_diameter_m;
-  f_hz = opt.frequency_hz > 0 ? opt.frequency_hz : (info.found ? info.frequency_hz : 10.0);
-  lambda_m = opt.wavelength_m > 0 ? opt.wavelength_m : W;
+  a.W = a.info.found ? a.info.width_m : Scene{}.width_m();
+  a.d0 = a.info.found ? a.info.granule_diameter_m : Scene{}.granule_diameter_m;
+  a.f_hz = opt.frequency_hz > 0 ? opt.frequency_hz : (a.info.found ? a.info.frequency_hz : 10.0);
+  a.lambda_m = opt.wavelength_m > 0 ? opt.wavelength_m : a.W;
 }
 
 /// Groups the trials by type; per type: MSD, D with its bootstrap error, bottom height.
 void fit_types(const AnalyzeOptions& opt, Analysis& a) {
-  auto& trials = a.trials;
-  auto& types = a.types;
-  auto& max_top_m = a.max_top_m;
-  auto& msd_records = a.msd_records;
-  auto& rows = a.rows;
-  auto& problems = a.problems;
   // Group the trials by type.
-  max_top_m = -1e300;
-  for (auto& entry : trials) {
+  a.max_top_m = -1e300;
+  for (auto& entry : a.trials) {
     const TrialData& tr = entry.second;
-    max_top_m = std::max(max_top_m, tr.max_top_m);
-    TypeData& ty = types[type_key(tr.mass_ratio, tr.diameter_ratio)];
+    a.max_top_m = std::max(a.max_top_m, tr.max_top_m);
+    TypeData& ty = a.types[type_key(tr.mass_ratio, tr.diameter_ratio)];
     ty.mass_ratio = tr.mass_ratio;
     ty.diameter_ratio = tr.diameter_ratio;
     // Samples in time order (a node's bag is time ordered already).
@@ -378,7 +364,7 @@ void fit_types(const AnalyzeOptions& opt, Analysis& a) {
 
   // Per type: MSD, D with bootstrap, bottom height.
   std::uint64_t type_index = 0;
-  for (auto& [key, ty] : types) {
+  for (auto& [key, ty] : a.types) {
     an::DiffusionRow row;
     row.mass_ratio = ty.mass_ratio;
     row.diameter_ratio = ty.diameter_ratio;
@@ -389,11 +375,11 @@ void fit_types(const AnalyzeOptions& opt, Analysis& a) {
     try {
       an::MsdRecord rec{ty.mass_ratio, ty.diameter_ratio,
                         an::mean_square_displacement(ty.trajectories)};
-      msd_records.push_back(std::move(rec));
+      a.msd_records.push_back(std::move(rec));
       row.fit = an::fit_diffusion(ty.trajectories, opt.fit_start_s, opt.fit_end_s,
                                   bootstrap_seed(opt.seed, ++type_index), opt.bootstrap);
     } catch (const std::invalid_argument& e) {
-      problems.push_back(fmt::format("{}: no diffusion fit ({})", name, e.what()));
+      a.problems.push_back(fmt::format("{}: no diffusion fit ({})", name, e.what()));
       row.fit.D_m2ps = row.fit.slope_m2ps = row.fit.intercept_m2 = std::nan("");
       row.fit.D_fit_stderr_m2ps = row.fit.D_bootstrap_stderr_m2ps = row.fit.r_squared =
           std::nan("");
@@ -401,144 +387,100 @@ void fit_types(const AnalyzeOptions& opt, Analysis& a) {
       row.fit.t_start_s = opt.fit_start_s;
       row.fit.t_end_s = opt.fit_end_s;
     }
-    rows.push_back(row);
+    a.rows.push_back(row);
   }
 }
 
 /// The power law over the types that qualify, and the stability maps.
 void fit_laws(const AnalyzeOptions& opt, Analysis& a) {
-  auto& f_hz = a.f_hz;
-  auto& lambda_m = a.lambda_m;
-  auto& rows = a.rows;
-  auto& points = a.points;
-  auto& excluded = a.excluded;
-  auto& fits = a.fits;
-  auto& law_fit = a.law_fit;
-  auto& law_error = a.law_error;
-  auto& weighted_fit = a.weighted_fit;
-  auto& weighted_error = a.weighted_error;
-  auto& paper = a.paper;
-  auto& masses = a.masses;
-  auto& diameters = a.diameters;
-  auto& stab_law = a.stab_law;
-  auto& smap = a.smap;
-  auto& smap_paper = a.smap_paper;
   // Power law over the types with enough trials and D > 0.
-  for (const an::DiffusionRow& r : rows) {
+  for (const an::DiffusionRow& r : a.rows) {
     const std::string name =
         fmt::format("m/m0 = {:g}, d/d0 = {:g}", r.mass_ratio, r.diameter_ratio);
     if (r.fit.trials < opt.min_trials) {
-      excluded.push_back(
+      a.excluded.push_back(
           fmt::format("{} ({} trials < --min-trials {})", name, r.fit.trials, opt.min_trials));
     } else if (!(std::isfinite(r.fit.D_m2ps) && r.fit.D_m2ps > 0.0)) {
-      excluded.push_back(fmt::format("{} (D = {:.4g} m^2/s, not > 0)", name, r.fit.D_m2ps));
+      a.excluded.push_back(fmt::format("{} (D = {:.4g} m^2/s, not > 0)", name, r.fit.D_m2ps));
     } else if (r.diameter_ratio < opt.law_min_diameter - 1e-9) {
-      excluded.push_back(
+      a.excluded.push_back(
           fmt::format("{} (d/d0 < --law-min-diameter {:g})", name, opt.law_min_diameter));
     } else {
-      points.push_back(
+      a.points.push_back(
           {r.mass_ratio, r.diameter_ratio, r.fit.D_m2ps, r.fit.D_bootstrap_stderr_m2ps});
     }
   }
   try {
-    law_fit = an::fit_power_law(points);
-    fits.push_back({"unweighted", *law_fit});
+    a.law_fit = an::fit_power_law(a.points);
+    a.fits.push_back({"unweighted", *a.law_fit});
   } catch (const std::invalid_argument& e) {
-    law_error = e.what();
+    a.law_error = e.what();
   }
   try {
     an::PowerLawOptions wopt;
     wopt.weighted = true;
-    weighted_fit = an::fit_power_law(points, wopt);
-    fits.push_back({"weighted", *weighted_fit});
+    a.weighted_fit = an::fit_power_law(a.points, wopt);
+    a.fits.push_back({"weighted", *a.weighted_fit});
   } catch (const std::invalid_argument& e) {
-    weighted_error = e.what();
+    a.weighted_error = e.what();
   }
-  paper = paper_row();
-  fits.push_back(paper);
+  a.paper = paper_row();
+  a.fits.push_back(a.paper);
 
   // Stability map (Eq. 9-10) with the fitted law (the paper's when the fit failed).
   std::set<double> mset, dset;
-  for (const an::DiffusionRow& r : rows) {
+  for (const an::DiffusionRow& r : a.rows) {
     mset.insert(r.mass_ratio);
     dset.insert(r.diameter_ratio);
   }
-  masses.assign(mset.begin(), mset.end());
-  diameters.assign(dset.begin(), dset.end());
-  stab_law = law_fit ? law_fit->law : paper.fit.law;
-  smap = an::stability_map(stab_law, f_hz, lambda_m, masses, diameters);
-  smap_paper = an::stability_map(paper.fit.law, f_hz, lambda_m, masses, diameters);
+  a.masses.assign(mset.begin(), mset.end());
+  a.diameters.assign(dset.begin(), dset.end());
+  a.stab_law = a.law_fit ? a.law_fit->law : a.paper.fit.law;
+  a.smap = an::stability_map(a.stab_law, a.f_hz, a.lambda_m, a.masses, a.diameters);
+  a.smap_paper = an::stability_map(a.paper.fit.law, a.f_hz, a.lambda_m, a.masses, a.diameters);
 }
 
 /// msd.csv, diffusion.csv, fit.csv, stability.csv.
 void write_tables(const AnalyzeOptions& opt, Analysis& a) {
-  auto& W = a.W;
-  auto& d0 = a.d0;
-  auto& msd_records = a.msd_records;
-  auto& rows = a.rows;
-  auto& fits = a.fits;
-  auto& smap = a.smap;
   // Files.
   fs::create_directories(opt.out);
   const fs::path out(opt.out);
   an::write_csv_file((out / "msd.csv").string(),
-                     [&](std::ostream& os) { an::write_msd_csv(os, msd_records, W); });
+                     [&](std::ostream& os) { an::write_msd_csv(os, a.msd_records, a.W); });
   an::write_csv_file((out / "diffusion.csv").string(),
-                     [&](std::ostream& os) { an::write_diffusion_csv(os, rows, d0, W); });
+                     [&](std::ostream& os) { an::write_diffusion_csv(os, a.rows, a.d0, a.W); });
   an::write_csv_file((out / "fit.csv").string(),
-                     [&](std::ostream& os) { an::write_fit_csv(os, fits); });
+                     [&](std::ostream& os) { an::write_fit_csv(os, a.fits); });
   an::write_csv_file((out / "stability.csv").string(),
-                     [&](std::ostream& os) { an::write_stability_csv(os, smap); });
+                     [&](std::ostream& os) { an::write_stability_csv(os, a.smap); });
 }
 
 /// The report (report.txt and stdout).
 std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
-  auto& bags = a.bags;
-  auto& trials = a.trials;
-  auto& info = a.info;
-  auto& empty_bags = a.empty_bags;
-  auto& W = a.W;
-  auto& d0 = a.d0;
-  auto& f_hz = a.f_hz;
-  auto& lambda_m = a.lambda_m;
-  auto& types = a.types;
-  auto& max_top_m = a.max_top_m;
-  auto& rows = a.rows;
-  auto& problems = a.problems;
-  auto& points = a.points;
-  auto& excluded = a.excluded;
-  auto& law_fit = a.law_fit;
-  auto& law_error = a.law_error;
-  auto& weighted_fit = a.weighted_fit;
-  auto& weighted_error = a.weighted_error;
-  auto& paper = a.paper;
-  auto& masses = a.masses;
-  auto& stab_law = a.stab_law;
-  auto& smap = a.smap;
-  auto& smap_paper = a.smap_paper;
   // Report.
   std::string rep;
   auto line = [&rep](const std::string& s) { rep += s + "\n"; };
   line("vibrobed analyze report");
   line(fmt::format("bags: {} ({} without a present intruder), trials: {}, intruder types: {}",
-                   bags.size(), empty_bags, trials.size(), types.size()));
+                   a.bags.size(), a.empty_bags, a.trials.size(), a.types.size()));
   if (!a.skipped.empty()) {
     line(fmt::format("SKIPPED {} file(s) that failed the integrity check or could not be read:",
                      a.skipped.size()));
     for (const auto& [file, reason] : a.skipped) line(fmt::format("  {}: {}", file, reason));
   }
-  if (info.found) {
+  if (a.info.found) {
     line(
         fmt::format("scene (run_info of {}): W = {:.4g} m = {:g} d0, d0 = {:.4g} m, f = {:g} Hz, "
                     "Gamma = {:g}, {}",
-                    info.origin, W, W / d0, d0, info.frequency_hz, info.gamma,
-                    info.periodic_x ? "periodic" : "aperiodic"));
-    if (info.mismatches > 0)
+                    a.info.origin, a.W, a.W / a.d0, a.d0, a.info.frequency_hz, a.info.gamma,
+                    a.info.periodic_x ? "periodic" : "aperiodic"));
+    if (a.info.mismatches > 0)
       line(fmt::format("WARNING: {} bag(s) have a different W, d0, f or Gamma than that one",
-                       info.mismatches));
+                       a.info.mismatches));
   } else {
     line(fmt::format(
-        "no run_info in the bags: assuming the default scene, W = {:.4g} m, d0 = {:.4g} m", W, d0));
+        "no run_info in the bags: assuming the default scene, W = {:.4g} m, d0 = {:.4g} m", a.W,
+        a.d0));
   }
   line(
       fmt::format("D from MSD = 2 D t + b on t in [{:g}, {:g}] s since insertion (Eq. 2); D "
@@ -553,65 +495,65 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
   line("");
   line(fmt::format("{:>6} {:>6} {:>6} {:>12} {:>10} {:>10} {:>7} {:>11} {:>9}", "m/m0", "d/d0",
                    "trials", "D [cm^2/s]", "+- boot", "+- OLS", "R^2", "bottom/d0", "+-"));
-  for (const an::DiffusionRow& r : rows) {
+  for (const an::DiffusionRow& r : a.rows) {
     line(fmt::format(
         "{:>6g} {:>6g} {:>6d} {:>12.4f} {:>10.4f} {:>10.4f} {:>7.3f} {:>11.2f} {:>9.2f}",
         r.mass_ratio, r.diameter_ratio, r.fit.trials, r.fit.D_m2ps * kCm2PerM2,
         r.fit.D_bootstrap_stderr_m2ps * kCm2PerM2, r.fit.D_fit_stderr_m2ps * kCm2PerM2,
-        r.fit.r_squared, r.mean_bottom_height_m / d0, r.bottom_height_stderr_m / d0));
+        r.fit.r_squared, r.mean_bottom_height_m / a.d0, r.bottom_height_stderr_m / a.d0));
   }
-  for (const std::string& p : problems) line("problem: " + p);
+  for (const std::string& p : a.problems) line("problem: " + p);
   line("");
   line(fmt::format(
       "Power law D = k (m/m0)^alpha (d/d0)^beta (Eq. 8), least squares in ln D over {} type(s)",
-      points.size()));
-  if (!excluded.empty()) {
-    line(fmt::format("excluded from the fit ({}):", excluded.size()));
-    for (const std::string& e : excluded) line("  " + e);
+      a.points.size()));
+  if (!a.excluded.empty()) {
+    line(fmt::format("excluded from the fit ({}):", a.excluded.size()));
+    for (const std::string& e : a.excluded) line("  " + e);
   }
-  if (law_fit) {
-    line("  fit (unweighted):  " + law_line(*law_fit) +
-         fmt::format(", R^2 = {:.3f}, s^2(ln D) = {:.4f}, n = {}", law_fit->r_squared,
-                     law_fit->reduced_chi_square, law_fit->n));
+  if (a.law_fit) {
+    line("  fit (unweighted):  " + law_line(*a.law_fit) +
+         fmt::format(", R^2 = {:.3f}, s^2(ln D) = {:.4f}, n = {}", a.law_fit->r_squared,
+                     a.law_fit->reduced_chi_square, a.law_fit->n));
   } else {
-    line("  fit (unweighted): not possible: " + law_error);
+    line("  fit (unweighted): not possible: " + a.law_error);
   }
-  if (weighted_fit) {
+  if (a.weighted_fit) {
     line("  fit (weighted by bootstrap stderr, errors scaled by reduced chi^2): " +
-         law_line(*weighted_fit) +
-         fmt::format(", reduced chi^2 = {:.3f}", weighted_fit->reduced_chi_square));
+         law_line(*a.weighted_fit) +
+         fmt::format(", reduced chi^2 = {:.3f}", a.weighted_fit->reduced_chi_square));
   } else {
-    line("  fit (weighted): not possible: " + weighted_error);
+    line("  fit (weighted): not possible: " + a.weighted_error);
   }
-  line("  paper:             " + law_line(paper.fit));
-  if (law_fit) {
+  line("  paper:             " + law_line(a.paper.fit));
+  if (a.law_fit) {
     auto sig = [](double a, double ea, double b, double eb) {
       return std::abs(a - b) / std::hypot(ea, eb);
     };
-    line(
-        fmt::format("  difference from the paper in combined standard errors: k {:.1f}, alpha "
-                    "{:.1f}, beta {:.1f}",
-                    sig(law_fit->law.k, law_fit->k_stderr, paper.fit.law.k, paper.fit.k_stderr),
-                    sig(law_fit->law.alpha, law_fit->alpha_stderr, kPaperAlpha, kPaperAlphaErr),
-                    sig(law_fit->law.beta, law_fit->beta_stderr, kPaperBeta, kPaperBetaErr)));
+    line(fmt::format(
+        "  difference from the paper in combined standard errors: k {:.1f}, alpha "
+        "{:.1f}, beta {:.1f}",
+        sig(a.law_fit->law.k, a.law_fit->k_stderr, a.paper.fit.law.k, a.paper.fit.k_stderr),
+        sig(a.law_fit->law.alpha, a.law_fit->alpha_stderr, kPaperAlpha, kPaperAlphaErr),
+        sig(a.law_fit->law.beta, a.law_fit->beta_stderr, kPaperBeta, kPaperBetaErr)));
     line(
         fmt::format("  tossing theory alpha = -0.5, beta = 0.5: fitted alpha is {:.1f} sigma, beta "
                     "{:.1f} sigma away",
-                    std::abs(law_fit->law.alpha + 0.5) / law_fit->alpha_stderr,
-                    std::abs(law_fit->law.beta - 0.5) / law_fit->beta_stderr));
+                    std::abs(a.law_fit->law.alpha + 0.5) / a.law_fit->alpha_stderr,
+                    std::abs(a.law_fit->law.beta - 0.5) / a.law_fit->beta_stderr));
   }
   line("");
   // Bottom height saturation (paper: ~25 d0 for d_I >= 5 d0).
   {
     an::RunningStats sat;
     std::string per_mass;
-    for (double m : masses) {
+    for (double m : a.masses) {
       an::RunningStats s;
-      for (const an::DiffusionRow& r : rows)
+      for (const an::DiffusionRow& r : a.rows)
         if (r.mass_ratio == m && r.diameter_ratio >= 5.0 - 1e-9 &&
             std::isfinite(r.mean_bottom_height_m)) {
-          s.add(r.mean_bottom_height_m / d0);
-          sat.add(r.mean_bottom_height_m / d0);
+          s.add(r.mean_bottom_height_m / a.d0);
+          sat.add(r.mean_bottom_height_m / a.d0);
         }
       if (s.count() > 0)
         per_mass += fmt::format("{}m/m0 = {:g}: {:.2f}", per_mass.empty() ? "" : ", ", m, s.mean());
@@ -626,26 +568,26 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
       line("Bottom height for d_I >= 5 d0: no such types");
     }
   }
-  if (info.found) {
+  if (a.info.found) {
     line(
         fmt::format("Highest intruder top over all trials: {:.1f} d0 above the mean floor (ceiling "
                     "at {:g} d0{})",
-                    max_top_m / d0, info.ceiling_m / d0,
-                    max_top_m < info.ceiling_m - 1e-9 ? ": never touched" : ": TOUCHED"));
+                    a.max_top_m / a.d0, a.info.ceiling_m / a.d0,
+                    a.max_top_m < a.info.ceiling_m - 1e-9 ? ": never touched" : ": TOUCHED"));
   }
   line("");
   line(fmt::format(
       "Stability (Eq. 9 as derived, D <= f lambda^2 / 8; the paper prints f lambda / 8, which is "
       "not a "
       "diffusivity): f = {:g} Hz{}, lambda = {:.4g} m = {:g} d0{}",
-      f_hz, opt.frequency_hz > 0 ? "" : (info.found ? " (from run_info)" : " (default)"), lambda_m,
-      lambda_m / d0,
+      a.f_hz, opt.frequency_hz > 0 ? "" : (a.info.found ? " (from run_info)" : " (default)"),
+      a.lambda_m, a.lambda_m / a.d0,
       opt.wavelength_m > 0 ? "" : " (default: W, the fundamental mode of the periodic box)"));
   line(
       fmt::format("  D_max = {} cm^2/s; Eq. 10: f lambda^2 / ((m/m0)^alpha (d/d0)^beta) >= 8 k = "
                   "{} cm^2/s ({} law)",
-                  cm2(smap.D_max_m2ps), cm2(an::stability_threshold(stab_law.k)),
-                  law_fit ? "fitted" : "paper's"));
+                  cm2(a.smap.D_max_m2ps), cm2(an::stability_threshold(a.stab_law.k)),
+                  a.law_fit ? "fitted" : "paper's"));
   auto describe = [&](const an::StabilityMap& map, const char* which) {
     int n_stable = 0;
     for (Eigen::Index i = 0; i < map.stable.rows(); ++i)
@@ -663,14 +605,14 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
     line(fmt::format("  {} law: {} of {} grid types predicted stable; stable where {}", which,
                      n_stable, map.stable.size(), b));
   };
-  describe(smap, law_fit ? "fitted" : "paper's");
-  if (law_fit) describe(smap_paper, "paper's");
+  describe(a.smap, a.law_fit ? "fitted" : "paper's");
+  if (a.law_fit) describe(a.smap_paper, "paper's");
   {
     int measured_stable = 0, measured = 0;
-    for (const an::DiffusionRow& r : rows)
+    for (const an::DiffusionRow& r : a.rows)
       if (std::isfinite(r.fit.D_m2ps)) {
         ++measured;
-        measured_stable += an::is_stable(r.fit.D_m2ps, f_hz, lambda_m) ? 1 : 0;
+        measured_stable += an::is_stable(r.fit.D_m2ps, a.f_hz, a.lambda_m) ? 1 : 0;
       }
     line(fmt::format("  measured D: {} of {} types satisfy D <= D_max", measured_stable, measured));
   }
