@@ -672,14 +672,8 @@ TEST(EngineExplicitStates, HeadOnPairCollidesAtContactAndObserverSeesIt) {
   s.granule_granule = {0.0, -1.0, 0.0};  // e = 1, frictionless
   s.restitution = vibrobed::RestitutionModel::Constant;
   const double d0 = s.granule_diameter_m, m = s.granule_mass_kg;
-  vibrobed::DiskState a, b;
-  for (auto* d : {&a, &b}) {
-    d->radius_m = 0.5 * d0;
-    d->mass_kg = m;
-    d->inertia_kgm2 = 0.5 * m * 0.25 * d0 * d0;
-  }
-  a.position_m = {5 * d0, 10 * d0};
-  b.position_m = {8 * d0, 10 * d0};
+  vibrobed::DiskState a = vibrobed::test::make_disk(5 * d0, 10 * d0, 0.5 * d0, m),
+                      b = vibrobed::test::make_disk(8 * d0, 10 * d0, 0.5 * d0, m);
   a.velocity_mps = {0.1, 0.0};
   b.velocity_mps = {-0.1, 0.0};
   vibrobed::Engine e(s, {a, b});
@@ -699,11 +693,7 @@ TEST(EngineExplicitStates, HeadOnPairCollidesAtContactAndObserverSeesIt) {
 TEST(EngineExplicitStates, RefusesOverlapAndOutOfBox) {
   vibrobed::Scene s;
   const double d0 = s.granule_diameter_m, m = s.granule_mass_kg;
-  vibrobed::DiskState a;
-  a.radius_m = 0.5 * d0;
-  a.mass_kg = m;
-  a.inertia_kgm2 = 0.5 * m * 0.25 * d0 * d0;
-  a.position_m = {5 * d0, 10 * d0};
+  vibrobed::DiskState a = vibrobed::test::make_disk(5 * d0, 10 * d0, 0.5 * d0, m);
   vibrobed::DiskState b = a;
   b.position_m.x() += 0.5 * d0;
   EXPECT_THROW(vibrobed::Engine(s, {a, b}), vibrobed::SceneError);

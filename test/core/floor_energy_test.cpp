@@ -16,6 +16,7 @@
 #include <cmath>
 #include <vector>
 
+#include "test_util.hpp"
 #include "vibrobed/core/engine.hpp"
 
 namespace vibrobed {
@@ -27,25 +28,11 @@ struct FloorWork {
 };
 
 FloorWork floor_work(double e, double gamma, double f_hz, double drop_height_m, int impacts) {
-  Scene s;
-  s.name = "floor_energy";
-  s.frequency_hz = f_hz;
-  s.gamma = gamma;
-  s.periodic_x = true;
-  s.num_granules = 1;
+  Scene s = test::bouncing_ball_scene(e, gamma, f_hz);
   s.ceiling_d0 = 2000;  // out of reach: no ceiling impacts
-  s.restitution = RestitutionModel::Constant;
-  s.granule_wall = {0.0, -1.0, 1.0 - e};  // mu = 0: no spin; e = 1 - e0
-  s.granule_granule = s.granule_wall;
-  s.collapse = CollapseModel::VCrit;  // no collapse remedy acts on a lone fast disk
-  s.v_crit_mps = 0.0;
-  s.v_rebound_mps = 0.0;
   const double m = s.granule_mass_kg, U = gamma * s.gravity_mps2 / (2 * kPi * f_hz);
-  DiskState d;
-  d.radius_m = 0.5 * s.granule_diameter_m;
-  d.mass_kg = m;
-  d.inertia_kgm2 = 0.5 * m * d.radius_m * d.radius_m;
-  d.position_m = {0.5 * s.width_m(), s.amplitude_m() + d.radius_m + drop_height_m};
+  const double a = 0.5 * s.granule_diameter_m;
+  const DiskState d = test::make_disk(0.5 * s.width_m(), s.amplitude_m() + a + drop_height_m, a, m);
   Engine eng(s, {d});
   FloorWork w;
   std::vector<double> residuals;

@@ -7,6 +7,7 @@
 #include <limits>
 #include <vector>
 
+#include "test_util.hpp"
 #include "vibrobed/core/engine.hpp"
 
 namespace vibrobed {
@@ -15,12 +16,7 @@ namespace {
 constexpr double kD = 1.5e-3, kW = 30 * kD, kH = 200 * kD;
 
 DiskState disk_at(double x, double y) {
-  DiskState d;
-  d.position_m = {x, y};
-  d.radius_m = 0.5 * kD;
-  d.mass_kg = 1e-5;
-  d.inertia_kgm2 = 0.5 * d.mass_kg * d.radius_m * d.radius_m;
-  return d;
+  return test::make_disk(x, y, 0.5 * kD, 1e-5);
 }
 
 TEST(CheckInvariants, ValidStateReportsNothing) {

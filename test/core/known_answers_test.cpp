@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "test_util.hpp"
 #include "vibrobed/core/engine.hpp"
 
 namespace vibrobed {
@@ -46,24 +47,10 @@ struct Impact {
 /// 2 d0 above the floor's top, or (on_orbit) in flight on the period-1 orbit with its speed
 /// perturbed by 1e-3: the perturbation dies out where the orbit is stable and grows where not.
 std::vector<Impact> bounce(double e, double gamma, double f_hz, int n, bool on_orbit = false) {
-  Scene s;
-  s.name = "bouncing_ball";
-  s.frequency_hz = f_hz;
-  s.gamma = gamma;
-  s.periodic_x = true;
-  s.intruder.enabled = false;
-  s.restitution = RestitutionModel::Constant;
-  s.granule_wall = {0.0, -1.0, 1.0 - e};  // mu = 0: no spin, e = 1 - e0
-  s.granule_granule = {0.0, -1.0, 1.0 - e};
-  s.collapse = CollapseModel::VCrit;  // no collapse remedy acts on a lone ball
-  s.v_crit_mps = 0.0;
-  s.v_rebound_mps = 0.0;
+  const Scene s = test::bouncing_ball_scene(e, gamma, f_hz);
   const double d0 = s.granule_diameter_m;
-  DiskState d;
-  d.radius_m = 0.5 * d0;
-  d.mass_kg = s.granule_mass_kg;
-  d.inertia_kgm2 = 0.5 * d.mass_kg * d.radius_m * d.radius_m;
-  d.position_m = {0.5 * s.width_m(), s.amplitude_m() + 2 * d0};
+  DiskState d =
+      test::make_disk(0.5 * s.width_m(), s.amplitude_m() + 2 * d0, 0.5 * d0, s.granule_mass_kg);
   if (on_orbit) {
     // Last impact at phase phi one period before t = phi / w: at t = 0 the disk has flown
     // s = T - phi / w since it left the floor at v' = g T / 2.

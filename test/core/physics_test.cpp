@@ -18,15 +18,7 @@
 namespace vibrobed {
 namespace {
 
-/// A uniform disk (inertia factor q) at rest.
-DiskState make_disk(double x_m, double y_m, double radius_m, double mass_kg, double q = 0.5) {
-  DiskState d;
-  d.position_m = {x_m, y_m};
-  d.radius_m = radius_m;
-  d.mass_kg = mass_kg;
-  d.inertia_kgm2 = q * mass_kg * radius_m * radius_m;
-  return d;
-}
+using test::make_disk;
 
 /// A static, gravity-free box whose collapse knobs are set explicitly (no TC, no v_crit, no
 /// minimum rebound): every collision uses its contact law as written.
@@ -97,17 +89,24 @@ ContactStats observe_contacts(Engine& e, double t_end_s) {
   return c;
 }
 
-// The paper's bed (collapse knobs explicit: TC with t_c = 1e-5 s and the minimum rebound
-// 1e-2 m/s, which carries it): many events are stale there (partners that collided since),
-// and none may be processed as a collision; every collision is at contact to 1e-9 d0.
-TEST(PhysicsContact, EveryPairCollisionIsAtContactAndNoStaleEventIsProcessed) {
+/// The paper's main bed without its intruder, with the collapse knobs set explicitly (TC with
+/// t_c = 1e-5 s, v_crit = 1e-6 m/s and the minimum rebound 1e-2 m/s, which carries it).
+Scene paper_bed(std::uint64_t seed) {
   Scene s;
   s.collapse = CollapseModel::TC;
   s.tc_s = 1e-5;
   s.v_crit_mps = 1e-6;
   s.v_rebound_mps = 1e-2;
   s.intruder.enabled = false;
-  s.seed = 3;
+  s.seed = seed;
+  return s;
+}
+
+// The paper's bed (collapse knobs explicit: TC with t_c = 1e-5 s and the minimum rebound
+// 1e-2 m/s, which carries it): many events are stale there (partners that collided since),
+// and none may be processed as a collision; every collision is at contact to 1e-9 d0.
+TEST(PhysicsContact, EveryPairCollisionIsAtContactAndNoStaleEventIsProcessed) {
+  const Scene s = paper_bed(3);
   Engine e(s);
   const ContactStats c = observe_contacts(e, 0.6);
   std::printf("bed: %llu pair collisions, %llu stale entries skipped, max |gap| %.2e d0\n",
@@ -483,13 +482,7 @@ TEST(PhysicsCollapseModel, TcMakesACollisionElasticWhenEitherDiskCollidedRecentl
 // static-wall collision may only lose energy; the floor puts energy in on balance. The
 // engine's own books (stats) must agree with these independent sums.
 TEST(PhysicsEnergy, BalanceFromObservedStatesMatchesSnapshotsAndTheEngineBooks) {
-  Scene s;
-  s.collapse = CollapseModel::TC;
-  s.tc_s = 1e-5;
-  s.v_crit_mps = 1e-6;
-  s.v_rebound_mps = 1e-2;
-  s.intruder.enabled = false;
-  s.seed = 2;
+  const Scene s = paper_bed(2);
   Engine e(s);
   const double g = s.gravity_mps2;
   auto total = [&]() {

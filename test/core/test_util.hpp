@@ -1,5 +1,5 @@
-// Shared helpers for the core tests: seeded random numbers (never std::random_device) and
-// geometric checks of engine snapshots.
+// Shared helpers for the core tests: disks to start from, seeded random numbers (never
+// std::random_device) and geometric checks of engine snapshots.
 #pragma once
 
 #include <algorithm>
@@ -12,6 +12,37 @@
 #include "vibrobed/core/types.hpp"
 
 namespace vibrobed::test {
+
+/// One frictionless disk on the vibrated floor with constant restitution e at every contact
+/// (mu = 0: no spin; e = 1 - e0) and no collapse remedy: the bouncing ball of the known-answer
+/// tests, started from explicit states.
+inline Scene bouncing_ball_scene(double e, double gamma, double f_hz) {
+  Scene s;
+  s.name = "bouncing_ball";
+  s.frequency_hz = f_hz;
+  s.gamma = gamma;
+  s.periodic_x = true;
+  s.num_granules = 1;
+  s.intruder.enabled = false;
+  s.restitution = RestitutionModel::Constant;
+  s.granule_wall = {0.0, -1.0, 1.0 - e};
+  s.granule_granule = s.granule_wall;
+  s.collapse = CollapseModel::VCrit;  // no collapse remedy acts on a lone ball
+  s.v_crit_mps = 0.0;
+  s.v_rebound_mps = 0.0;
+  return s;
+}
+
+/// A uniform disk (inertia factor q: I = q m a^2) at rest at (x_m, y_m).
+inline DiskState make_disk(double x_m, double y_m, double radius_m, double mass_kg,
+                           double q = 0.5) {
+  DiskState d;
+  d.position_m = {x_m, y_m};
+  d.radius_m = radius_m;
+  d.mass_kg = mass_kg;
+  d.inertia_kgm2 = q * mass_kg * radius_m * radius_m;
+  return d;
+}
 
 /// A seeded generator with the few distributions the tests need.
 class Rng {
