@@ -19,53 +19,11 @@ namespace vibrobed::bag {
 
 namespace {
 
-using experiment::IntruderSample;
-
 // rosbag loads its encryptor plugin through class_loader on every open, which is not
 // thread-safe: bags are opened and closed one at a time, the whole life of a Bag under it.
 std::mutex& bag_mutex() {
   static std::mutex m;
   return m;
-}
-
-IntruderState to_message(const IntruderSample& s) {
-  IntruderState msg;
-  msg.header.frame_id = kBedFrame;
-  msg.header.stamp = to_ros_time(s.t_s);
-  msg.present = s.present;
-  msg.trial = s.trial;
-  if (!s.present) return msg;
-  msg.x_m = s.x_m;
-  msg.x_unwrapped_m = s.x_unwrapped_m;
-  msg.y_m = s.y_m;
-  msg.vx_mps = s.vx_mps;
-  msg.vy_mps = s.vy_mps;
-  msg.theta_rad = s.theta_rad;
-  msg.omega_radps = s.omega_radps;
-  msg.diameter_ratio = s.diameter_ratio;
-  msg.mass_ratio = s.mass_ratio;
-  msg.bottom_height_m = s.bottom_height_m;
-  msg.inserted_at_s = s.inserted_at_s;
-  return msg;
-}
-
-IntruderSample from_message(const IntruderState& m) {
-  IntruderSample s;
-  s.t_s = m.header.stamp.toSec();
-  s.present = m.present;
-  s.trial = m.trial;
-  s.x_m = m.x_m;
-  s.x_unwrapped_m = m.x_unwrapped_m;
-  s.y_m = m.y_m;
-  s.vx_mps = m.vx_mps;
-  s.vy_mps = m.vy_mps;
-  s.theta_rad = m.theta_rad;
-  s.omega_radps = m.omega_radps;
-  s.diameter_ratio = m.diameter_ratio;
-  s.mass_ratio = m.mass_ratio;
-  s.bottom_height_m = m.bottom_height_m;
-  s.inserted_at_s = m.inserted_at_s;
-  return s;
 }
 
 class BagWriter : public experiment::TrajectoryWriter {

@@ -85,30 +85,53 @@ BedGeometry bed_geometry(const Engine& engine) {
   return g;
 }
 
+IntruderState to_message(const IntruderSample& s) {
+  IntruderState msg;
+  msg.header.frame_id = kBedFrame;
+  msg.header.stamp = to_ros_time(s.t_s);
+  msg.present = s.present;
+  msg.trial = s.trial;
+  if (!s.present) return msg;
+  msg.x_m = s.x_m;
+  msg.x_unwrapped_m = s.x_unwrapped_m;
+  msg.y_m = s.y_m;
+  msg.vx_mps = s.vx_mps;
+  msg.vy_mps = s.vy_mps;
+  msg.theta_rad = s.theta_rad;
+  msg.omega_radps = s.omega_radps;
+  msg.diameter_ratio = s.diameter_ratio;
+  msg.mass_ratio = s.mass_ratio;
+  msg.bottom_height_m = s.bottom_height_m;
+  msg.inserted_at_s = s.inserted_at_s;
+  return msg;
+}
+
+IntruderSample from_message(const IntruderState& m) {
+  IntruderSample s;
+  s.t_s = m.header.stamp.toSec();
+  s.present = m.present;
+  s.trial = m.trial;
+  s.x_m = m.x_m;
+  s.x_unwrapped_m = m.x_unwrapped_m;
+  s.y_m = m.y_m;
+  s.vx_mps = m.vx_mps;
+  s.vy_mps = m.vy_mps;
+  s.theta_rad = m.theta_rad;
+  s.omega_radps = m.omega_radps;
+  s.diameter_ratio = m.diameter_ratio;
+  s.mass_ratio = m.mass_ratio;
+  s.bottom_height_m = m.bottom_height_m;
+  s.inserted_at_s = m.inserted_at_s;
+  return s;
+}
+
 IntruderState make_intruder_state(const std::optional<DiskState>& intruder,
                                   const BedGeometry& geometry, double inserted_at_s,
                                   const ros::Time& stamp) {
-  IntruderState msg;
-  msg.header.frame_id = kBedFrame;
+  IntruderState msg = to_message(intruder_sample(intruder, geometry.width_m, geometry.periodic_x,
+                                                 geometry.granule_diameter_m,
+                                                 geometry.granule_mass_kg, 0.0, inserted_at_s));
   msg.header.stamp = stamp;
-  msg.trial = 0;
-  msg.present = intruder.has_value();
-  if (!intruder) return msg;
-  const DiskState& d = *intruder;
-  msg.x_m = d.position_m.x();
-  msg.x_unwrapped_m =
-      d.position_m.x() +
-      (geometry.periodic_x ? static_cast<double>(d.image_x) * geometry.width_m : 0.0);
-  msg.y_m = d.position_m.y();
-  msg.vx_mps = d.velocity_mps.x();
-  msg.vy_mps = d.velocity_mps.y();
-  msg.theta_rad = d.theta_rad;
-  msg.omega_radps = d.omega_radps;
-  msg.diameter_ratio =
-      geometry.granule_diameter_m > 0.0 ? 2.0 * d.radius_m / geometry.granule_diameter_m : 0.0;
-  msg.mass_ratio = geometry.granule_mass_kg > 0.0 ? d.mass_kg / geometry.granule_mass_kg : 0.0;
-  msg.bottom_height_m = d.position_m.y() - d.radius_m;
-  msg.inserted_at_s = inserted_at_s;
   return msg;
 }
 

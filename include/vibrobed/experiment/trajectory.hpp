@@ -12,29 +12,13 @@
 #include <vector>
 
 #include "vibrobed/core/engine.hpp"
+#include "vibrobed/core/intruder_sample.hpp"
 
 namespace vibrobed::experiment {
 
-/// The intruder's state at one instant: the fields of the node's ~intruder/state message,
-/// on the simulated clock. Frame "bed": x along the floor from the left wall / periodic seam,
-/// y up from the floor's mean height.
-struct IntruderSample {
-  double t_s = 0.0;      ///< simulated time of the sample [s]
-  bool present = false;  ///< false before the insertion (every other field then zero)
-  std::uint32_t trial = 0;
-  double x_m = 0.0;            ///< wrapped into [0, W)
-  double x_unwrapped_m = 0.0;  ///< periodic images unwrapped
-  double y_m = 0.0;
-  double vx_mps = 0.0, vy_mps = 0.0;
-  double theta_rad = 0.0, omega_radps = 0.0;
-  double diameter_ratio = 0.0;   ///< d_I / d0
-  double mass_ratio = 0.0;       ///< m_I / m0
-  double bottom_height_m = 0.0;  ///< y - d_I / 2
-  double inserted_at_s = 0.0;    ///< simulated time of the insertion [s]
-};
-
-/// The intruder's sample at engine.time() (the same numbers as the node's message).
-IntruderSample intruder_sample(const Engine& engine, std::uint32_t trial);
+// The intruder's samples are the core's (core/intruder_sample.hpp).
+using vibrobed::intruder_sample;
+using vibrobed::IntruderSample;
 
 /// One trial as stored: what made it and the intruder's samples in time order.
 struct TrialRecord {

@@ -21,6 +21,7 @@
 #include "vibrobed/Performance.h"
 #include "vibrobed/RunInfo.h"
 #include "vibrobed/core/engine.hpp"
+#include "vibrobed/core/intruder_sample.hpp"
 
 namespace vibrobed {
 
@@ -43,6 +44,11 @@ struct BedGeometry {
   double gravity_mps2 = 9.8;        ///< g [m/s^2]
 };
 BedGeometry bed_geometry(const Engine& engine);
+
+/// ~intruder/state from a sample (stamped at its t_s) and back: the one conversion between
+/// the core's IntruderSample and the message, used by the node and the bag backend.
+IntruderState to_message(const IntruderSample& sample);
+IntruderSample from_message(const IntruderState& msg);
 
 /// ~intruder/state from the intruder's disk state. `intruder` empty: present = false and
 /// every other field zero. `inserted_at_s` and `stamp` are on the same (simulated) clock.
