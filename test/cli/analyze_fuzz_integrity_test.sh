@@ -5,17 +5,9 @@
 # (rosbag never parses it), --strict makes that exit 1; the report folder is replaced whole.
 # Usage (CMake runs it from the repo root): bash test/cli/analyze_fuzz_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: analyze_fuzz_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: analyze_fuzz_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
-fail() {
-  echo "analyze_fuzz_integrity_test: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup analyze_fuzz_integrity_test "$@"
 EXP=$SCRATCH/exp
 "$BIN" experiment --scene config/main_experiment.yaml --trials 2 --diameters 1,3 --masses 1 \
   --duration 0.8 --seed 5 --jobs 2 --set collapse.model=tc --set collapse.tc_s=1e-5 \

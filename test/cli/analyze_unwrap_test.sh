@@ -6,14 +6,9 @@
 # wrapped x the MSD would stay below W^2.
 # Usage (CMake runs it from the repo root): bash test/cli/analyze_unwrap_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: analyze_unwrap_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: analyze_unwrap_test.sh VIBROBED_BINARY SCRATCH_DIR}
-fail() {
-  echo "analyze_unwrap_test: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup analyze_unwrap_test "$@"
 mkdir -p "$SCRATCH/bags"
 # The generated Python messages live in the devel space of the binary (devel/bin/vibrobed).
 DEVEL_PY=$(cd "$(dirname "$BIN")/.." && pwd)/lib/python3/dist-packages

@@ -4,17 +4,9 @@
 # into a Zeno cascade exits 2 with the watchdog's report, and bad values are refused.
 # Usage (CMake runs it from the repo root): bash test/cli/check_every_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: check_every_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: check_every_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
-fail() {
-  echo "check_every_test: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup check_every_test "$@"
 # Collapse knobs explicit (TC + minimum rebound): the run completes whatever the defaults are.
 KNOBS=(--set intruder.enabled=false --set collapse.model=tc --set collapse.tc_s=1e-5
   --set collapse.v_rebound_mps=1e-2)

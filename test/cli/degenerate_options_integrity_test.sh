@@ -3,13 +3,9 @@
 # option and what is allowed, within a few seconds (timeout: no hang), never by a signal.
 # Usage (CMake runs it from the repo root): bash test/cli/degenerate_options_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: degenerate_options_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: degenerate_options_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup degenerate_options_integrity_test "$@"
 fails=0
 # refused EXPECTED_TEXT ARGS...: exit 1 in <= 20 s, stderr holds EXPECTED_TEXT, stdout empty.
 refused() {

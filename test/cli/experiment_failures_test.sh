@@ -5,17 +5,9 @@
 # the watchdog's report, and leaves no half-written bag.
 # Usage (CMake runs it from the repo root): bash test/cli/experiment_failures_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: experiment_failures_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: experiment_failures_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
-fail() {
-  echo "experiment_failures_test: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup experiment_failures_test "$@"
 rc=0
 "$BIN" experiment --scene config/main_experiment.yaml --trials 1 --diameters 3 --masses 1 --duration 0.4 \
   --set intruder.insert_time_s=0.05 --set vibration.gamma=0 --set collapse.model=tc --set collapse.tc_s=1e-5 \

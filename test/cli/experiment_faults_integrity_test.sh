@@ -7,17 +7,9 @@
 #    the space grown, a resume completes to the uninterrupted run's bags.
 # Usage (CMake runs it from the repo root): bash test/cli/experiment_faults_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: experiment_faults_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: experiment_faults_integrity_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
-fail() {
-  echo "experiment_faults_integrity_test: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup experiment_faults_integrity_test "$@"
 ARGS=(experiment --scene config/main_experiment.yaml --trials 20 --diameters 1,3 --masses 1
   --duration 0.8 --seed 9 --jobs 2 --set collapse.model=tc --set collapse.tc_s=1e-5
   --set collapse.v_rebound_mps=1e-2)

@@ -6,17 +6,9 @@
 # reads the H5MD file (python3-h5py) when it is installed.
 # Usage (CMake runs it from the repo root): bash test/cli/h5md_formats_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: h5md_formats_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: h5md_formats_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
-fail() {
-  echo "h5md_formats_test: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup h5md_formats_test "$@"
 ARGS=(experiment --scene config/main_experiment.yaml --trials 3 --diameters 3,5 --masses 1
       --duration 0.9 --seed 11 --jobs 1)
 AN=(--fit-start 0.05 --fit-end 0.25 --min-trials 1)

@@ -6,17 +6,9 @@
 # with one line.
 # Usage (CMake runs it from the repo root): bash test/cli/mpi_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: mpi_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: mpi_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
-fail() {
-  echo "mpi_test: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup mpi_test "$@"
 # 2 types x 3 trials = 6 trials of 0.15 s after the insertion: -np 3 gets 2 each.
 ARGS=(experiment --scene config/main_experiment.yaml --trials 3 --diameters 3,5 --masses 1
       --duration 0.75 --format h5md --seed 7 --jobs 1)

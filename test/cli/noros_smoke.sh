@@ -4,15 +4,9 @@
 # of failing obscurely. (Not a *_test.sh: the ROS build's pipeline test covers the rest.)
 # Usage: bash test/cli/noros_smoke.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-BIN=$(readlink -f "${1:?usage: noros_smoke.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: noros_smoke.sh VIBROBED_BINARY SCRATCH_DIR}
-cd "$(dirname "$0")/../.."
-fail() {
-  echo "noros_smoke: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup noros_smoke "$@"
 for sub in run experiment analyze wavelength tradeoff; do
   "$BIN" "$sub" --help > /dev/null || fail "no subcommand $sub"
 done

@@ -6,21 +6,12 @@
 #   run --trajectory-csv -> scripts/figures.py (PNGs; skipped if matplotlib is missing).
 # Usage (CMake runs it from the repo root): bash test/cli/pipeline_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: pipeline_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: pipeline_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup pipeline_test "$@"
 START=$(date +%s)
-
-fail() {
-  echo "pipeline_test: FAIL: $*" >&2
-  exit 1
-}
 step() { echo "pipeline_test: [$(($(date +%s) - START)) s] $*"; }
 [ -x "$BIN" ] || fail "$BIN is not an executable"
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
 
 # Data rows of a vibrobed CSV (comments and the header excluded).
 rows() { grep -v '^#' "$1" | tail -n +2; }

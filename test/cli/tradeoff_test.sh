@@ -7,17 +7,9 @@
 # events per simulated second, monotonically from the reference 3e-6 s on).
 # Usage (CMake runs it from the repo root): bash test/cli/tradeoff_test.sh VIBROBED_BINARY SCRATCH_DIR
 set -eo pipefail
-export PATH=/usr/bin:/bin:$PATH
-BIN=$(readlink -f "${1:?usage: tradeoff_test.sh VIBROBED_BINARY SCRATCH_DIR}")
-SCRATCH=${2:?usage: tradeoff_test.sh VIBROBED_BINARY SCRATCH_DIR}
-ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$ROOT"
-fail() {
-  echo "tradeoff_test: FAIL: $*" >&2
-  exit 1
-}
-rm -rf "$SCRATCH"
-mkdir -p "$SCRATCH"
+# shellcheck source=test/cli/lib.sh
+source "$(dirname "$0")/lib.sh"
+cli_test_setup tradeoff_test "$@"
 rc=0
 "$BIN" tradeoff --seeds 2 --wavelength-seeds 0 --trials 0 --duration 0.4 --steady-from 0.2 --knobs tc_s \
   --sample-rate 200 --jobs 2 --out "$SCRATCH/tr" > "$SCRATCH/tr.out" 2> "$SCRATCH/tr.err" || rc=$?
