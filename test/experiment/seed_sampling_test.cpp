@@ -5,6 +5,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "test_util.hpp"
 #include "vibrobed/core/engine.hpp"
 #include "vibrobed/experiment/insertion.hpp"
 #include "vibrobed/experiment/sampling.hpp"
@@ -119,17 +120,12 @@ TEST(Sampling, MergedGridsKeepEveryInstantOnceAndMarkSnapshots) {
             3u + 4u - 1u);  // 0 shared
 }
 
+/// The shared small ensemble's bed (test_util.hpp) with its intruder d = 3 d0, m = 2 m0.
 Scene small_intruder_scene() {
-  Scene s;
-  s.name = "small";
-  s.width_d0 = 12;
-  s.num_granules = 24;
-  s.ceiling_d0 = 60;
+  Scene s = test_support::small_spec().base;
   s.intruder.enabled = true;
   s.intruder.diameter_ratio = 3;
   s.intruder.mass_ratio = 2;
-  s.intruder.height_d0 = 20;
-  s.intruder.insert_time_s = 0.05;
   s.seed = 7;
   return s;
 }
