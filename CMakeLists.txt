@@ -211,7 +211,8 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
   # The node soak, 35 s (about 50 s wall in all; scripts/soak.sh, results in docs/ros.md).
   add_test(NAME ros_soak_35s COMMAND env VIBROBED_BUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} SOAK_NO_BUILD=1 SOAK_RTF=2
            bash scripts/soak.sh 35 ${CMAKE_CURRENT_BINARY_DIR}/soak_test WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(ros_soak_35s PROPERTIES TIMEOUT 120)
+  # Alone: beside other tests on 2 cores its subscriber falls behind and drops samples.
+  set_tests_properties(ros_soak_35s PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 
   file(GLOB ros_tests CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ros_tests})
