@@ -85,11 +85,11 @@ NODE=/vibrobed
   $NODE/intruder/state $NODE/bed_state $NODE/performance $NODE/run_info > "$OUT/record.log" 2>&1 &
 RECORD_PID=$!
 PIDS+=("$RECORD_PID")
-# The node waits for subscribers to /clock, ~intruder/state, ~bed_state and ~performance, so
-# neither the bag nor the subscriber misses the first samples.
+# The node waits for two subscribers on /clock, ~intruder/state, ~bed_state and ~performance
+# (the recorder and the monitor), so neither the bag nor the subscriber misses the first samples.
 nice -n "$NODE_NICE" "$BUILD/devel/lib/vibrobed/vibrobed_node" __name:=vibrobed \
   _scene:="$SCENE" _real_time_factor:="${SOAK_RTF:-0}" _wait_for_subscribers:=true \
-  _intruder_rate_hz:=$INTRUDER_RATE_HZ _bed_state_rate_hz:=$BED_STATE_RATE_HZ \
+  _wait_for_subscribers_count:=2 _intruder_rate_hz:=$INTRUDER_RATE_HZ _bed_state_rate_hz:=$BED_STATE_RATE_HZ \
   _clock_rate_hz:=$CLOCK_RATE_HZ > "$OUT/node.log" 2>&1 &
 NODE_PID=$!
 PIDS+=("$NODE_PID")

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -98,6 +99,10 @@ NodeOptions read_options(const ros::NodeHandle& pnh) {
   o.wait_for_subscribers = param(pnh, "wait_for_subscribers", o.wait_for_subscribers);
   o.wait_for_subscribers_timeout_s =
       param(pnh, "wait_for_subscribers_timeout", o.wait_for_subscribers_timeout_s);
+  o.wait_for_subscribers_count =
+      param(pnh, "wait_for_subscribers_count", o.wait_for_subscribers_count);
+  if (o.wait_for_subscribers_count < 1 || o.wait_for_subscribers_count > 1000)
+    throw std::invalid_argument("parameter ~wait_for_subscribers_count must be in [1, 1000]");
   o.shutdown_delay_s = param(pnh, "shutdown_delay", o.shutdown_delay_s);
   require_finite("real_time_factor", o.real_time_factor);
   require_finite("duration", o.duration_s);
@@ -407,9 +412,12 @@ void BedNode::on_replay_timer(const ros::WallTimerEvent&) {
 void BedNode::wait_for_subscribers() {
   if (!options_.wait_for_subscribers) return;
   const double deadline = wall_now_s() + options_.wait_for_subscribers_timeout_s;
-  auto ready = [this] {
-    return clock_pub_.getNumSubscribers() > 0 && intruder_state_pub_.getNumSubscribers() > 0 &&
-           bed_state_pub_.getNumSubscribers() > 0 && performance_pub_.getNumSubscribers() > 0;
+  // rosbag record subscribes /clock itself, so one recorder alone satisfies a count of 1; a
+  // second consumer (a live subscriber beside the bag) needs a count of 2.
+  const auto n = static_cast<std::uint32_t>(options_.wait_for_subscribers_count);
+  auto ready = [this, n] {
+    return clock_pub_.getNumSubscribers() >= n && intruder_state_pub_.getNumSubscribers() >= n &&
+           bed_state_pub_.getNumSubscribers() >= n && performance_pub_.getNumSubscribers() >= n;
   };
   while (ros::ok() && !ready()) {
     {

@@ -51,6 +51,7 @@ struct NodeOptions {
   bool replay = false;                ///< ~replay: no engine, markers from ~bed_state
   bool wait_for_subscribers = false;  ///< ~wait_for_subscribers: hold t = 0 until recorded
   double wait_for_subscribers_timeout_s = 15.0;
+  int wait_for_subscribers_count = 1;  ///< ~wait_for_subscribers_count: per topic, >= 1
   double shutdown_delay_s = 1.0;  ///< wall time between the last sample and the shutdown
 };
 
