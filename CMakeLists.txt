@@ -39,18 +39,20 @@ endif()
 if(VIBROBED_WITH_ROS)
   find_package(catkin REQUIRED COMPONENTS
     roscpp rosbag std_msgs std_srvs geometry_msgs visualization_msgs rosgraph_msgs
-    message_generation dynamic_reconfigure)
+    message_generation dynamic_reconfigure actionlib actionlib_msgs tf2_ros)
 
   add_message_files(DIRECTORY msg)
   add_service_files(DIRECTORY srv)
-  generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+  add_action_files(DIRECTORY action)
+  generate_messages(DEPENDENCIES std_msgs geometry_msgs actionlib_msgs)
   generate_dynamic_reconfigure_options(cfg/Vibration.cfg)
 
   catkin_package(
     INCLUDE_DIRS include
     LIBRARIES vibrobed_core vibrobed_scene vibrobed_experiment
     CATKIN_DEPENDS roscpp rosbag std_msgs std_srvs geometry_msgs visualization_msgs
-                   rosgraph_msgs message_runtime dynamic_reconfigure)
+                   rosgraph_msgs message_runtime dynamic_reconfigure actionlib actionlib_msgs
+                   tf2_ros)
 endif()
 
 # The package version, from package.xml (also without catkin).

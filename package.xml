@@ -23,6 +23,9 @@
   <depend>visualization_msgs</depend>
   <depend>rosgraph_msgs</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>actionlib</depend>
+  <depend>actionlib_msgs</depend>
+  <depend>tf2_ros</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
   <depend>fmt</depend>

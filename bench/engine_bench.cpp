@@ -19,7 +19,7 @@ Scene bed(int n, bool periodic) {
   s.num_granules = n;
   s.width_d0 = 30.0 * n / 180.0;  // same depth: 6 granules per d0 of width
   s.periodic_x = periodic;
-  s.intruder.enabled = false;
+  s.intruders.clear();
   return s;
 }
 
@@ -96,8 +96,8 @@ void BM_Physics(benchmark::State& state) {
       break;
     case 4:
       state.SetLabel("with the intruder (d_I = 15 d0)");
-      s.intruder.enabled = true;
-      s.intruder.insert_time_s = 0.25;
+      s.intruders.assign(1, vibrobed::IntruderSpec{});
+      s.intruders[0].insert_time_s = 0.25;
       break;
   }
   run(state, s, 0.7, 0.1);

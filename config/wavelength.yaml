@@ -53,6 +53,32 @@ vibration:
   # g: gravitational acceleration, along -y [m/s^2]. Default: 9.8 (paper). Allowed: [0, 100]
   # (0: no gravity, the floor then stands still whatever gamma; used by the hard-disk gas test).
   gravity_mps2: 9.8
+  # Horizontal shaking of the container: x_c(t) = A_x sin(2 pi f_x t + phi_x) (not in the
+  # paper; its closing idea). The floor's x velocity enters the friction law at floor
+  # contacts; side walls (periodic_x: false) move with the container, with exact wall events.
+  # A disk resting on the floor feels the floor's motion only through its impacts (the
+  # minimum rebound keeps it hopping): on average at most mu m g, Coulomb's bound
+  # (docs/engine.md "Horizontal shaking").
+  # A_x [m]. Default: 0 (off). Allowed: [0, 1], with A_x (2 pi f_x)^2 <= 20 g.
+  horizontal_amplitude_m: 0
+  # f_x [Hz]. Default: 0. Allowed: [1, 500] when horizontal_amplitude_m > 0, else >= 0.
+  horizontal_frequency_hz: 0
+  # phi_x [rad]. Default: 0. Allowed: any finite number.
+  horizontal_phase_rad: 0
+  # Scripted vibration: a list of steps, run from t = 0, each
+  #   {at_s, frequency_hz, gamma or amplitude_m, ramp_s, horizontal_amplitude_m,
+  #    horizontal_frequency_hz}
+  # at_s [s] from t = 0, in [0, 1e9], >= the previous step's at_s + ramp_s. The targets are
+  # optional: one left out keeps its value (only frequency_hz given: Gamma is kept). ramp_s
+  # [s], default 0, in [0, 1e6]: 0 is a step, applied at the next instant the floor (or the
+  # container) passes its mean position; > 0 a ramp: f changes linearly (a chirp with a
+  # continuous phase) and the amplitude by a smoothstep, so neither position nor velocity
+  # ever jumps (docs/engine.md "Vibration protocols"). Default: [] (none). Example:
+  # protocol:
+  #   - {at_s: 1.0, frequency_hz: 20, ramp_s: 0.5}
+  #   - {at_s: 2.0, gamma: 2.0}
+  #   - {at_s: 3.0, horizontal_amplitude_m: 1e-3, horizontal_frequency_hz: 15}
+  protocol: []
 
 granule:
   # N: number of granules (one of them becomes the intruder). Default: 180 (the paper's main
@@ -137,8 +163,9 @@ collapse:
   v_rebound_mps: 1e-2
 
 intruder:
-  # Insert an intruder. Default: false (the wavelength tests have none). The keys below are
-  # unused while enabled is false, but are still checked for sign.
+  # The one-entry shorthand of `intruders:` (config/main_experiment.yaml documents both).
+  # enabled: false: no intruder (the wavelength tests have none); the keys below are then
+  # unused, but still checked. Default (the section given): true.
   enabled: false
   # t0: at this time one granule is removed and the intruder is created at rest [s].
   # If the spot overlaps a disk, insertion waits until it is free. Default: 0.6 (paper).

@@ -3,6 +3,7 @@
 Header header
 bool present             # false before the intruder is inserted (all other fields then zero)
 uint32 trial             # trial index (batch runs); 0 for the node
+int32 id                 # the intruder's id (Engine ids 0, 1, ...); -1 when not present
 float64 x_m              # horizontal position, wrapped into [0, W) [m]
 float64 x_unwrapped_m    # horizontal position, periodic images unwrapped [m]
 float64 y_m              # centre height above the mean floor [m]

@@ -12,6 +12,9 @@ PKGS=(
   python3-geometry-msgs python3-visualization-msgs python3-std-srvs
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   librosbag-dev python3-rosbag librostest-dev python3-rostest
+  libactionlib-dev libactionlib-msgs-dev ros-actionlib-msgs python3-actionlib
+  python3-actionlib-msgs python3-actionlib-tools libtf2-ros-dev python3-tf2-ros
+  libtf2-geometry-msgs-dev
   libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev libtbb-dev libssl-dev
   libhdf5-dev python3-h5py libopenmpi-dev openmpi-bin
   libgtest-dev libbenchmark-dev librapidcheck-dev

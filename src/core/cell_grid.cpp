@@ -7,10 +7,11 @@
 namespace vibrobed {
 
 void CellGrid::reset(std::size_t n, double width_m, double min_cell_m, double y_bottom_m,
-                     double y_top_m, bool periodic_x) {
+                     double y_top_m, bool periodic_x, double x_left_m) {
   cols_ = std::max(1, static_cast<int>(std::floor(width_m / min_cell_m)));
   if (periodic_x && cols_ < 3) throw std::invalid_argument("periodic box narrower than 3 cells");
   width_ = width_m;
+  x_left_ = x_left_m;
   cell_m_ = width_m / cols_;
   y_bottom_ = y_bottom_m;
   rows_ = std::max(1, static_cast<int>(std::ceil((y_top_m - y_bottom_m) / cell_m_)));
@@ -19,10 +20,21 @@ void CellGrid::reset(std::size_t n, double width_m, double min_cell_m, double y_
   next_.assign(n, kNone);
   prev_.assign(n, kNone);
   cell_of_.assign(n, kNone);
+  big_.assign(head_.size(), {});
+}
+
+void CellGrid::remove_big(std::uint32_t disk, int c) {
+  auto& list = big_[c];
+  const auto it = std::find(list.begin(), list.end(), disk);
+  if (it == list.end()) return;
+  *it = list.back();
+  list.pop_back();
 }
 
 int CellGrid::col_of(double x) const {
-  return std::clamp(static_cast<int>(std::floor(x / cell_m_)), 0, cols_ - 1);
+  const double c = std::floor((x - x_left_) / cell_m_);
+  if (!(c >= 0.0)) return 0;  // also NaN-safe
+  return c >= cols_ - 1 ? cols_ - 1 : static_cast<int>(c);
 }
 
 int CellGrid::row_of(double y) const {

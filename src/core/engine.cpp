@@ -46,8 +46,19 @@ ContactLaw make_law(const ContactParams& p, const Scene& s) {
   law.model = s.restitution;
   return law;
 }
-// Crossing directions stored in Disk::ev_aux.
-constexpr std::int8_t kLeft = 0, kRight = 1, kDown = 2, kUp = 3;
+// Crossing directions stored in Disk::ev_aux. A big disk's box edges: kBox + edge * 2 + dir,
+// edges left (x - a), right (x + a), bottom (y - a), top (y + a), dir 0 towards lower
+// column/row indices, 1 towards higher.
+constexpr std::int8_t kLeft = 0, kRight = 1, kDown = 2, kUp = 3, kBox = 10;
+constexpr int kEdgeLeft = 0, kEdgeRight = 1, kEdgeBottom = 2, kEdgeTop = 3;
+
+/// Largest horizontal amplitude the scene asks for (its own and its protocol's targets).
+double scene_max_shake(const Scene& s) {
+  double a = s.horizontal_amplitude_m;
+  for (const ProtocolStep& st : s.protocol)
+    if (st.horizontal_amplitude_m) a = std::max(a, *st.horizontal_amplitude_m);
+  return a;
+}
 }  // namespace
 
 Engine::Engine(const Scene& scene) : scene_(scene) {
@@ -72,17 +83,30 @@ void Engine::init_common() {
   floor_.amplitude_m = scene_.amplitude_m();
   floor_.phase0_rad = 0.0;
   floor_.t0_s = 0.0;
+  // x_c = A_x sin(2 pi f_x t + phi_x) = -A_x cos(2 pi f_x t + phi_x + pi/2).
+  shake_.amplitude_m = scene_.horizontal_amplitude_m;
+  shake_.omega_radps = 2.0 * kPi * scene_.horizontal_frequency_hz;
+  shake_.phase0_rad = std::fmod(scene_.horizontal_phase_rad + 0.5 * kPi, 2.0 * kPi);
+  shake_.t0_s = 0.0;
+  grid_margin_m_ = scene_.periodic_x ? 0.0 : scene_max_shake(scene_);
+  walls_move_ = !scene_.periodic_x && grid_margin_m_ > 0.0;
+  laws_.assign(1, IntruderLaws{});
   law_gg_ = make_law(scene_.granule_granule, scene_);
   law_gw_ = make_law(scene_.granule_wall, scene_);
   law_ig_ = make_law(
       scene_.intruder_contacts_set ? scene_.intruder_granule : scene_.granule_granule, scene_);
   law_iw_ =
       make_law(scene_.intruder_contacts_set ? scene_.intruder_wall : scene_.granule_wall, scene_);
+  law_scratch_ = law_ig_;
   // Rotation is integrated only when some contact can exert a tangential impulse.
   auto tangential = [](const ContactParams& p) { return p.mu > 0.0 || p.beta0 > -1.0; };
   rotation_ = tangential(scene_.granule_granule) || tangential(scene_.granule_wall) ||
               (scene_.intruder_contacts_set &&
                (tangential(scene_.intruder_granule) || tangential(scene_.intruder_wall)));
+  for (const IntruderSpec& in : scene_.intruders) {
+    if (in.granule_contact && tangential(*in.granule_contact)) rotation_ = true;
+    if (in.wall_contact && tangential(*in.wall_contact)) rotation_ = true;
+  }
   // Without anything else to do, re-predict at least once per floor period (and per 10 ms).
   horizon_s_ = scene_.frequency_hz > 0.0 ? std::min(0.01, 0.25 / scene_.frequency_hz) : 0.01;
 }
@@ -93,10 +117,18 @@ void Engine::finish_setup() {
   watchdog_limit_ = scene_.max_events_per_disk_per_ms;
   energy0_J_ = kinetic_energy_J() + potential_energy_J();
   for (std::uint32_t i = 0; i < disks_.size(); ++i) predict(i);
-  if (scene_.intruder.enabled) {
-    IntruderRequest r = request_intruder(scene_.intruder.diameter_ratio, scene_.intruder.mass_ratio,
-                                         scene_.intruder.height_d0, scene_.intruder.insert_time_s);
-    if (!r.accepted) throw SceneError("intruder: " + r.message);
+  for (std::size_t k = 0; k < scene_.intruders.size(); ++k) {
+    const IntruderRequest r = request_intruder(scene_.intruders[k]);
+    if (!r.accepted)
+      throw SceneError("intruders." + std::to_string(k),
+                       "intruders." + std::to_string(k) + ": " + r.message);
+  }
+  if (!scene_.protocol.empty()) {
+    try {
+      start_protocol(scene_.protocol);
+    } catch (const std::invalid_argument& e) {
+      throw SceneError("vibration.protocol", std::string("vibration.protocol: ") + e.what());
+    }
   }
 }
 
@@ -130,9 +162,18 @@ void Engine::load_states(const std::vector<DiskState>& initial) {
     d.inv_mass = 1.0 / d.mass;
     d.inv_inertia = 1.0 / d.inertia;
     d.intruder = s.intruder;
-    if (s.intruder && !intruder_) {
-      intruder_ = k;
-      intruder_inserted_at_ = 0.0;
+    if (s.intruder) {  // an intruder given as a state: present from t = 0
+      IntruderInfo info;
+      info.id = next_intruder_id_++;
+      info.spec.diameter_ratio = 2.0 * a / scene_.granule_diameter_m;
+      info.spec.mass_ratio = s.mass_kg / scene_.granule_mass_kg;
+      info.spec.height_d0 = y / scene_.granule_diameter_m;
+      info.spec.insert_time_s = 0.0;
+      info.present = true;
+      info.index = k;
+      info.inserted_at_s = 0.0;
+      d.intruder_id = info.id;
+      intruders_.push_back(info);
     }
   }
   for (std::size_t i = 0; i < disks_.size(); ++i)
@@ -152,6 +193,8 @@ void Engine::build_lattice() {
       std::max(1, static_cast<int>(std::floor(scene_.width_d0 / scene_.lattice_spacing_d0)));
   const double x_off = 0.5 * (width_ - (cols - 1) * s);
   const double y0 = floor_.amplitude_m + d0;  // bottom row clear of the floor's highest point
+  // Side walls that shake: the lattice sits where the container is at t = 0.
+  const double x_shift = scene_.periodic_x ? 0.0 : shake_.y(0.0);
   std::mt19937_64 rng(scene_.seed);
   std::uniform_real_distribution<double> u(-scene_.initial_speed_mps, scene_.initial_speed_mps);
   const double m = scene_.granule_mass_kg;
@@ -159,7 +202,7 @@ void Engine::build_lattice() {
   disks_.resize(static_cast<std::size_t>(scene_.num_granules));
   for (int k = 0; k < scene_.num_granules; ++k) {
     Disk& d = disks_[k];
-    d.r = Vec2(x_off + (k % cols) * s, y0 + (k / cols) * s);
+    d.r = Vec2(x_shift + x_off + (k % cols) * s, y0 + (k / cols) * s);
     const double vx = u(rng);
     const double vy = u(rng);
     d.v = Vec2(vx, vy);
@@ -173,9 +216,13 @@ void Engine::build_lattice() {
 
 void Engine::setup_grid() {
   double max_granule_d = scene_.granule_diameter_m;
-  const double y_bottom = -floor_.amplitude_m - max_granule_d;
-  grid_.reset(disks_.size(), width_, max_granule_d, y_bottom, ceiling_, scene_.periodic_x);
+  const double y_bottom = -floor_.max_amplitude() - max_granule_d;
+  // Shaking side walls carry the disks up to A_x beyond [0, W]: the grid covers that too.
+  grid_.reset(disks_.size(), width_ + 2.0 * grid_margin_m_, max_granule_d, y_bottom, ceiling_,
+              scene_.periodic_x, -grid_margin_m_);
   big_disks_.clear();
+  visit_stamp_.assign(disks_.size(), 0);
+  for (Disk& d : disks_) d.box_c1 = d.box_c0 - 1;  // nothing registered
   for (std::uint32_t i = 0; i < disks_.size(); ++i) place_in_grid(i);
   update_boundary_rows();
 }
@@ -190,19 +237,209 @@ void Engine::update_boundary_rows() {
       std::floor((floor_.amplitude_m + max_radius - grid_.y_bottom_m()) / grid_.cell_m()));
   ceiling_row_ =
       static_cast<int>(std::floor((ceiling_ - max_radius - grid_.y_bottom_m()) / grid_.cell_m()));
+  // A disk in column c (left edge x_left + c cell) can reach the left wall, which is never
+  // right of margin, only if x_left + c cell - radius <= margin; the right wall mirrors it.
+  wall_cols_ = static_cast<int>(std::floor((2.0 * grid_margin_m_ + max_radius) / grid_.cell_m()));
 }
 
 void Engine::place_in_grid(std::uint32_t i) {
   Disk& d = disks_[i];
+  unregister_big(i);
   d.big = 2.0 * d.radius > grid_.cell_m() * (1.0 + 1e-12);
+  const auto listed = std::find(big_disks_.begin(), big_disks_.end(), i);
   if (d.big) {
-    if (std::find(big_disks_.begin(), big_disks_.end(), i) == big_disks_.end())
-      big_disks_.push_back(i);
+    if (listed == big_disks_.end()) big_disks_.push_back(i);
+    grid_.remove(static_cast<std::int32_t>(i));
+    register_big(i);
+    return;
+  }
+  if (listed != big_disks_.end()) big_disks_.erase(listed);
+  if (d.radius <= 0.0) {
     grid_.remove(static_cast<std::int32_t>(i));
     return;
   }
   const Vec2 r = position_at(d, now_);
   grid_.move(static_cast<std::int32_t>(i), grid_.cell(grid_.col_of(r.x()), grid_.row_of(r.y())));
+}
+
+// --- big disks in the grid ---------------------------------------------------------------
+// A big disk is listed in every cell of its box: columns box_c0..box_c1 (unwrapped in a
+// periodic box: column u is physical column u mod cols, image shift floor(u / cols) W) and
+// rows box_r0..box_r1, covering [x - a, x + a] x [y - a, y + a]. A granule touching it has its
+// centre within a_j <= cell/2 of the box, so in a neighbouring cell: its 3 x 3 scan finds the
+// big disk; the big disk scans its box plus one cell around. The box moves by one column or
+// row at a box-crossing event (an edge crossing a cell line), like a granule's cell crossing.
+
+namespace {
+int floor_div(int a, int b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+}  // namespace
+
+void Engine::big_cells(const Disk& /*d*/, int c0, int c1, int r0, int r1, bool add,
+                       std::uint32_t i) {
+  const int cols = grid_.cols();
+  for (int u = c0; u <= c1; ++u) {
+    int c = u;
+    if (scene_.periodic_x) {
+      c = u - floor_div(u, cols) * cols;
+    } else if (c < 0 || c >= cols) {
+      continue;
+    }
+    for (int r = std::max(r0, 0); r <= std::min(r1, grid_.rows() - 1); ++r) {
+      if (add) {
+        grid_.add_big(i, grid_.cell(c, r));
+      } else {
+        grid_.remove_big(i, grid_.cell(c, r));
+      }
+    }
+  }
+}
+
+void Engine::register_big(std::uint32_t i) {
+  Disk& d = disks_[i];
+  const Vec2 r = position_at(d, now_);
+  const double cell = grid_.cell_m();
+  auto col = [&](double x) {
+    const double c = std::floor((x - grid_.col_left_m(0)) / cell);
+    return static_cast<int>(std::clamp(c, -1e6, 1e6));
+  };
+  d.box_c0 = col(r.x() - d.radius);
+  d.box_c1 = col(r.x() + d.radius);
+  if (!scene_.periodic_x) {
+    d.box_c0 = std::clamp(d.box_c0, 0, grid_.cols() - 1);
+    d.box_c1 = std::clamp(d.box_c1, 0, grid_.cols() - 1);
+  } else if (d.box_c1 - d.box_c0 + 1 > grid_.cols()) {
+    d.box_c1 = d.box_c0 + grid_.cols() - 1;  // never list a physical column twice
+  }
+  d.box_r0 = grid_.row_of(r.y() - d.radius);
+  d.box_r1 = grid_.row_of(r.y() + d.radius);
+  big_cells(d, d.box_c0, d.box_c1, d.box_r0, d.box_r1, true, i);
+}
+
+void Engine::unregister_big(std::uint32_t i) {
+  Disk& d = disks_[i];
+  if (d.box_c1 < d.box_c0) return;
+  big_cells(d, d.box_c0, d.box_c1, d.box_r0, d.box_r1, false, i);
+  d.box_c1 = d.box_c0 - 1;
+}
+
+void Engine::move_box(std::uint32_t i, std::int8_t aux) {
+  Disk& d = disks_[i];
+  const int edge = (aux - kBox) / 2;
+  const bool up = ((aux - kBox) % 2) == 1;
+  const int step = up ? 1 : -1;
+  switch (edge) {
+    case kEdgeLeft:  // the box gains column c0 - 1 or loses column c0
+      if (up) {
+        big_cells(d, d.box_c0, d.box_c0, d.box_r0, d.box_r1, false, i);
+      } else {
+        big_cells(d, d.box_c0 - 1, d.box_c0 - 1, d.box_r0, d.box_r1, true, i);
+      }
+      d.box_c0 += step;
+      break;
+    case kEdgeRight:
+      if (up) {
+        big_cells(d, d.box_c1 + 1, d.box_c1 + 1, d.box_r0, d.box_r1, true, i);
+      } else {
+        big_cells(d, d.box_c1, d.box_c1, d.box_r0, d.box_r1, false, i);
+      }
+      d.box_c1 += step;
+      break;
+    case kEdgeBottom:
+      if (up) {
+        big_cells(d, d.box_c0, d.box_c1, d.box_r0, d.box_r0, false, i);
+      } else {
+        big_cells(d, d.box_c0, d.box_c1, d.box_r0 - 1, d.box_r0 - 1, true, i);
+      }
+      d.box_r0 += step;
+      break;
+    default:
+      if (up) {
+        big_cells(d, d.box_c0, d.box_c1, d.box_r1 + 1, d.box_r1 + 1, true, i);
+      } else {
+        big_cells(d, d.box_c0, d.box_c1, d.box_r1, d.box_r1, false, i);
+      }
+      d.box_r1 += step;
+      break;
+  }
+}
+
+void Engine::predict_box_crossings(const Vec2& r, const Vec2& v, Disk& d) {
+  const int cols = grid_.cols();
+  auto event = [&](double tau, int edge, bool up) {
+    const double t = now_ + tau;
+    if (t < d.ev_time) {
+      d.ev_time = t;
+      d.ev_type = EventType::CellCrossing;
+      d.ev_aux = static_cast<std::int8_t>(kBox + 2 * edge + (up ? 1 : 0));
+      d.ev_partner = -1;
+      d.ev_repair = false;
+    }
+  };
+  const bool periodic = scene_.periodic_x;
+  const double left = r.x() - d.radius, right = r.x() + d.radius;
+  // Column lines: column u spans [x_left + u cell, x_left + (u + 1) cell).
+  if (v.x() > 0.0) {
+    // The left edge leaves column c0 (the box loses it) while the box keeps >= 1 column;
+    // the right edge enters column c1 + 1.
+    if (d.box_c0 < d.box_c1)
+      event(linear_time_to(left, v.x(), grid_.col_left_m(d.box_c0 + 1)), kEdgeLeft, true);
+    // (A box over every column gains none: its left edge leaves c0 first.)
+    if (periodic ? d.box_c1 - d.box_c0 + 1 < cols : d.box_c1 < cols - 1)
+      event(linear_time_to(right, v.x(), grid_.col_left_m(d.box_c1 + 1)), kEdgeRight, true);
+  } else if (v.x() < 0.0) {
+    if (d.box_c1 > d.box_c0)
+      event(linear_time_to(right, v.x(), grid_.col_left_m(d.box_c1)), kEdgeRight, false);
+    if (periodic ? d.box_c1 - d.box_c0 + 1 < cols : d.box_c0 > 0)
+      event(linear_time_to(left, v.x(), grid_.col_left_m(d.box_c0)), kEdgeLeft, false);
+  }
+  const double bottom = r.y() - d.radius, top = r.y() + d.radius;
+  const int rows = grid_.rows();
+  // The bottom and top rows reach to -inf / +inf: no crossing out of them.
+  if (d.box_r0 < d.box_r1 && d.box_r0 < rows - 1)
+    event(parabola_rise_time(bottom, v.y(), g_, grid_.row_bottom_m(d.box_r0 + 1)), kEdgeBottom,
+          true);
+  if (d.box_r0 > 0)
+    event(parabola_fall_time(bottom, v.y(), g_, grid_.row_bottom_m(d.box_r0)), kEdgeBottom, false);
+  if (d.box_r1 < rows - 1)
+    event(parabola_rise_time(top, v.y(), g_, grid_.row_bottom_m(d.box_r1 + 1)), kEdgeTop, true);
+  if (d.box_r1 > d.box_r0 && d.box_r1 > 0)
+    event(parabola_fall_time(top, v.y(), g_, grid_.row_bottom_m(d.box_r1)), kEdgeTop, false);
+}
+
+void Engine::predict_big_partners(std::uint32_t i, const Vec2& r, const Vec2& v, Disk& d) {
+  const bool periodic = scene_.periodic_x;
+  const int cols = grid_.cols();
+  // Granules (and intruders small enough for the grid) in the box and one cell around it.
+  for (int u = d.box_c0 - 1; u <= d.box_c1 + 1; ++u) {
+    int c = u;
+    double shift = 0.0;
+    if (periodic) {
+      const int k = floor_div(u, cols);
+      c = u - k * cols;
+      shift = k * width_;
+    } else if (c < 0 || c >= cols) {
+      continue;
+    }
+    for (int row = std::max(d.box_r0 - 1, 0); row <= std::min(d.box_r1 + 1, grid_.rows() - 1);
+         ++row) {
+      for (std::int32_t j = grid_.head(grid_.cell(c, row)); j != CellGrid::kNone;
+           j = grid_.next(j)) {
+        if (static_cast<std::uint32_t>(j) != i)
+          consider_pair(i, static_cast<std::uint32_t>(j), r, v, shift, d);
+      }
+    }
+  }
+  // Other big disks: few, all of them.
+  for (std::uint32_t j : big_disks_) {
+    if (j == i) continue;
+    if (periodic) {
+      for (double shift : {-width_, 0.0, width_}) consider_pair(i, j, r, v, shift, d);
+    } else {
+      consider_pair(i, j, r, v, 0.0, d);
+    }
+  }
 }
 
 void Engine::advance(std::uint32_t i) {
@@ -227,6 +464,7 @@ DiskState Engine::disk(std::size_t i) const {
   s.inertia_kgm2 = d.inertia;
   s.image_x = d.image_x;
   s.intruder = d.intruder;
+  s.intruder_id = d.intruder_id;
   return s;
 }
 
@@ -237,10 +475,26 @@ std::vector<DiskState> Engine::snapshot() const {
   return out;
 }
 
-const ContactLaw& Engine::pair_law(const Disk& a, const Disk& b) const {
-  return (a.intruder || b.intruder) ? law_ig_ : law_gg_;
+const ContactLaw& Engine::granule_law_of(const Disk& a) const {
+  if (a.law_slot != 0) return laws_[a.law_slot].granule;
+  return a.intruder ? law_ig_ : law_gg_;
+}
+
+const ContactLaw& Engine::pair_law(const Disk& a, const Disk& b) {
+  if (!a.intruder && !b.intruder) return law_gg_;
+  if (!b.intruder) return granule_law_of(a);
+  if (!a.intruder) return granule_law_of(b);
+  const ContactLaw &la = granule_law_of(a), &lb = granule_law_of(b);
+  if (&la == &lb) return la;
+  // Two intruders with different laws: the mean of their intruder-granule parameters.
+  law_scratch_ = la;
+  law_scratch_.mu = 0.5 * (la.mu + lb.mu);
+  law_scratch_.beta0 = 0.5 * (la.beta0 + lb.beta0);
+  law_scratch_.e0 = 0.5 * (la.e0 + lb.e0);
+  return law_scratch_;
 }
 const ContactLaw& Engine::wall_law(const Disk& a) const {
+  if (a.law_slot != 0) return laws_[a.law_slot].wall;
   return a.intruder ? law_iw_ : law_gw_;
 }
 
@@ -280,6 +534,10 @@ void Engine::predict(std::uint32_t i) {
   int row = 0;
 
   if (!d.big) {
+    if (!big_disks_.empty() && ++stamp_ == 0) {  // wrapped: clear the stamps
+      std::fill(visit_stamp_.begin(), visit_stamp_.end(), 0);
+      stamp_ = 1;
+    }
     const int c = grid_.cell_of(static_cast<std::int32_t>(i));
     const int col = grid_.col(c);
     row = grid_.row(c);
@@ -299,18 +557,21 @@ void Engine::predict(std::uint32_t i) {
       for (int dr = -1; dr <= 1; ++dr) {
         const int nr = row + dr;
         if (nr < 0 || nr >= grid_.rows()) continue;
-        for (std::int32_t j = grid_.head(grid_.cell(nc, nr)); j != CellGrid::kNone;
-             j = grid_.next(j)) {
+        const int cell = grid_.cell(nc, nr);
+        for (std::int32_t j = grid_.head(cell); j != CellGrid::kNone; j = grid_.next(j)) {
           if (static_cast<std::uint32_t>(j) != i)
             consider_pair(i, static_cast<std::uint32_t>(j), r, v, shift, d);
         }
-      }
-    }
-    for (std::uint32_t j : big_disks_) {
-      if (periodic) {
-        for (double shift : {-width_, 0.0, width_}) consider_pair(i, j, r, v, shift, d);
-      } else {
-        consider_pair(i, j, r, v, 0.0, d);
+        if (big_disks_.empty()) continue;
+        for (std::uint32_t j : grid_.big(cell)) {
+          if (visit_stamp_[j] == stamp_) continue;  // seen in another cell of its box
+          visit_stamp_[j] = stamp_;
+          if (periodic) {
+            for (double s : {-width_, 0.0, width_}) consider_pair(i, j, r, v, s, d);
+          } else {
+            consider_pair(i, j, r, v, 0.0, d);
+          }
+        }
       }
     }
     // Cell crossings. Direction decides the boundary, so a disk just moved into a cell never
@@ -334,15 +595,8 @@ void Engine::predict(std::uint32_t i) {
       crossing(parabola_rise_time(r.y(), v.y(), g_, bottom + grid_.cell_m()), kUp);
     if (row > 0) crossing(parabola_fall_time(r.y(), v.y(), g_, bottom), kDown);
   } else {
-    // A big disk (intruder) meets every disk; O(N) per prediction, but it is one disk.
-    for (std::uint32_t j = 0; j < disks_.size(); ++j) {
-      if (j == i || disks_[j].radius <= 0.0) continue;
-      if (periodic) {
-        for (double shift : {-width_, 0.0, width_}) consider_pair(i, j, r, v, shift, d);
-      } else {
-        consider_pair(i, j, r, v, 0.0, d);
-      }
-    }
+    predict_big_partners(i, r, v, d);
+    predict_box_crossings(r, v, d);
     if (periodic) {  // periodic wrap of the centre
       if (v.x() > 0.0) {
         const double t = now_ + linear_time_to(r.x(), v.x(), width_);
@@ -376,16 +630,7 @@ void Engine::predict(std::uint32_t i) {
       d.ev_repair = false;
     }
   };
-  // Side walls: only disks in the edge columns can reach them.
-  if (!periodic) {
-    const bool edge_left = d.big || grid_.col(grid_.cell_of(static_cast<std::int32_t>(i))) == 0;
-    const bool edge_right =
-        d.big || grid_.col(grid_.cell_of(static_cast<std::int32_t>(i))) == grid_.cols() - 1;
-    if (edge_left && v.x() < 0.0)
-      boundary(linear_time_to(r.x(), v.x(), d.radius), EventType::Wall, kLeft);
-    if (edge_right && v.x() > 0.0)
-      boundary(linear_time_to(r.x(), v.x(), width_ - d.radius), EventType::Wall, kRight);
-  }
+  if (!periodic) predict_walls(i, r, v, d);
   // Ceiling: only disks in the top rows.
   if (d.big || row >= ceiling_row_) {
     boundary(parabola_rise_time(r.y(), v.y(), g_, ceiling_ - d.radius), EventType::Ceiling, 0);
@@ -393,8 +638,7 @@ void Engine::predict(std::uint32_t i) {
   // Floor: only disks in the bottom rows, searched no further than the earliest other event
   // (and the prediction horizon, after which the disk re-predicts).
   if (d.big || row <= floor_rows_) {
-    double t_max = std::min(d.ev_time, now_ + horizon_s_);
-    if (pending_vibration_) t_max = std::min(t_max, pending_vibration_->applies_from_s);
+    const double t_max = std::min({d.ev_time, now_ + horizon_s_, motion_valid_until()});
     FloorQuery q{now_, r.y(), v.y(), d.radius, g_, t_max, scene_.floor_tolerance_m};
     if (floor_cache_t_ != now_) {  // one sin/cos per event, shared by the disks it re-predicts
       floor_cache_t_ = now_;
@@ -417,6 +661,65 @@ void Engine::predict(std::uint32_t i) {
   // Never leave a disk without an event.
   if (d.ev_time == kInf) boundary(horizon_s_, EventType::Recheck, 0);
   calendar_.update(i, d.ev_time);
+}
+
+// Side walls: only disks in the edge columns can reach them. Still walls: a linear time.
+// Shaking walls (at x_c(t) and x_c(t) + W): the floor root finder along x, with gravity 0.
+void Engine::predict_walls(std::uint32_t i, const Vec2& r, const Vec2& v, Disk& d) {
+  const int col = d.big ? 0 : grid_.col(grid_.cell_of(static_cast<std::int32_t>(i)));
+  const bool edge_left = d.big || col <= wall_cols_;
+  const bool edge_right = d.big || col >= grid_.cols() - 1 - wall_cols_;
+  auto wall = [&](double t, std::int8_t side) {
+    if (t < d.ev_time) {
+      d.ev_time = t;
+      d.ev_type = EventType::Wall;
+      d.ev_aux = side;
+      d.ev_partner = -1;
+      d.ev_repair = false;
+    }
+  };
+  if (!walls_move_) {
+    if (edge_left && v.x() < 0.0) wall(now_ + linear_time_to(r.x(), v.x(), d.radius), kLeft);
+    if (edge_right && v.x() > 0.0)
+      wall(now_ + linear_time_to(r.x(), v.x(), width_ - d.radius), kRight);
+    return;
+  }
+  const double t_max = std::min({d.ev_time, now_ + horizon_s_, motion_valid_until()});
+  for (int side = 0; side < 2; ++side) {
+    if (side == 0 ? !edge_left : !edge_right) continue;
+    // Left: gap x - a - x_c. Right: gap (x_c + W) - x - a, the same search on -x.
+    FloorQuery q{now_, side == 0 ? r.x() : -r.x(), side == 0 ? v.x() : -v.x(), d.radius,
+                 0.0,  std::min(t_max, d.ev_time), scene_.floor_tolerance_m};
+    q.motion_sign = side == 0 ? 1.0 : -1.0;
+    q.motion_offset_m = side == 0 ? 0.0 : -width_;
+    const FloorContact fc = earliest_floor_contact(q, shake_);
+    stats_.floor_root_iterations += static_cast<std::uint64_t>(fc.iterations);
+    if (fc.found) {
+      wall(fc.time_s, side == 0 ? kLeft : kRight);
+      d.ev_repair = fc.below_floor;
+    } else if (fc.time_s < d.ev_time) {
+      d.ev_time = fc.time_s;  // searched only up to there
+      d.ev_type = EventType::Recheck;
+      d.ev_partner = -1;
+      d.ev_repair = false;
+    }
+  }
+}
+
+// Floor and wall searches must not reach past a change of either axis' motion or a protocol
+// step: their curvature bounds hold only within one segment.
+double Engine::motion_valid_until() const {
+  double t = kInf;
+  if (!floor_changes_.empty()) t = std::min(t, floor_changes_.front().at_s);
+  if (!shake_changes_.empty()) t = std::min(t, shake_changes_.front().at_s);
+  if (protocol_next_ < protocol_.size())
+    t = std::min(t, protocol_start_s_ + protocol_[protocol_next_].at_s);
+  return t;
+}
+
+void Engine::repredict_after(double t) {
+  for (std::uint32_t i = 0; i < disks_.size(); ++i)
+    if (disks_[i].ev_time > t) predict(i);
 }
 
 // --- event processing --------------------------------------------------------------------
@@ -514,11 +817,12 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   CollisionBody bb{b.v, b.omega, b.radius, b.inv_mass, b.inv_inertia};
   const bool tc = scene_.collapse == CollapseModel::TC &&
                   (now_ - a.last_collision < scene_.tc_s || now_ - b.last_collision < scene_.tc_s);
-  const CollisionOutcome out = resolve_collision(ba, bb, n, pair_law(a, b), tc);
+  const ContactLaw& law = pair_law(a, b);
+  const CollisionOutcome out = resolve_collision(ba, bb, n, law, tc);
   if (rec) {
     rec->gap_m = dr.norm() - sigma;
     rec->normal = n;
-    rec->law = pair_law(a, b);
+    rec->law = law;
     rec->forced_elastic = tc;
     rec->outcome = out;
   }
@@ -541,17 +845,18 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   ++b.counter;
 }
 
-void Engine::collide_boundary(std::uint32_t i, const Vec2& n, double boundary_vy,
+void Engine::collide_boundary(std::uint32_t i, const Vec2& n, const Vec2& boundary_v,
                               const ContactLaw& law, EventRecord* rec) {
   advance(i);
   Disk& a = disks_[i];
   CollisionBody ba{a.v, a.omega, a.radius, a.inv_mass, a.inv_inertia};
-  CollisionBody wall{Vec2(0.0, boundary_vy), 0.0, 0.0, 0.0, 0.0};
+  CollisionBody wall{boundary_v, 0.0, 0.0, 0.0, 0.0};
   const bool tc = scene_.collapse == CollapseModel::TC && now_ - a.last_collision < scene_.tc_s;
   const CollisionOutcome out = resolve_collision(ba, wall, n, law, tc);
   if (rec) {
     rec->normal = n;
-    rec->boundary_vy_mps = boundary_vy;
+    rec->boundary_vy_mps = boundary_v.y();
+    rec->boundary_vx_mps = boundary_v.x();
     rec->law = law;
     rec->forced_elastic = tc;
     rec->outcome = out;
@@ -560,13 +865,14 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, double boundary_vy
     } else if (n.y() > 0.0) {
       rec->gap_m = ceiling_ - a.r.y() - a.radius;
     } else {
-      rec->gap_m = n.x() < 0.0 ? a.r.x() - a.radius : width_ - a.r.x() - a.radius;
+      const double xc = walls_move_ ? shake_.y(now_) : 0.0;
+      rec->gap_m = n.x() < 0.0 ? a.r.x() - a.radius - xc : xc + width_ - a.r.x() - a.radius;
     }
   }
   if (out.approaching) {
     a.v = ba.velocity_mps;
     if (rotation_) a.omega = ba.omega_radps;
-    if (boundary_vy != 0.0) {
+    if (boundary_v.x() != 0.0 || boundary_v.y() != 0.0) {  // a moving boundary works
       stats_.energy_from_floor_J += out.energy_change_J;
     } else {
       stats_.energy_dissipated_J -= out.energy_change_J;
@@ -651,29 +957,36 @@ bool Engine::process_disk_event_body(std::uint32_t i, EventRecord* rec) {
       if (d.ev_repair) ++stats_.below_floor_repairs;
       count_event(EventType::Floor);
       const double vf = floor_.vy(now_);
-      collide_boundary(i, Vec2(0.0, -1.0), vf, wall_law(d), rec);
+      collide_boundary(i, Vec2(0.0, -1.0), Vec2(shake_.vy(now_), vf), wall_law(d), rec);
       lift_off_floor(i, vf);
       predict(i);
       break;
     }
     case EventType::Ceiling:
       count_event(EventType::Ceiling);
-      collide_boundary(i, Vec2(0.0, 1.0), 0.0, wall_law(d), rec);
+      collide_boundary(i, Vec2(0.0, 1.0), Vec2::Zero(), wall_law(d), rec);
       predict(i);
       break;
     case EventType::Wall:
       count_event(EventType::Wall);
-      collide_boundary(i, Vec2(d.ev_aux == kLeft ? -1.0 : 1.0, 0.0), 0.0, wall_law(d), rec);
+      if (d.ev_repair) ++stats_.below_floor_repairs;
+      collide_boundary(i, Vec2(d.ev_aux == kLeft ? -1.0 : 1.0, 0.0),
+                       Vec2(walls_move_ ? shake_.vy(now_) : 0.0, 0.0), wall_law(d), rec);
       predict(i);
       break;
     case EventType::CellCrossing: {
       count_event(EventType::CellCrossing);
       // The trajectory is unchanged (no counter increment): partners' predictions stay valid.
       const std::int8_t dir = d.ev_aux;
-      if (d.big) {  // periodic wrap of a big disk
+      if (d.big && dir >= kBox) {  // its box gains or loses a column or row
+        move_box(i, dir);
+      } else if (d.big) {  // periodic wrap of a big disk's centre
         const double shift = dir == kRight ? -width_ : width_;
         d.r.x() += shift;
         d.image_x += dir == kRight ? 1 : -1;
+        const int cols = dir == kRight ? -grid_.cols() : grid_.cols();
+        d.box_c0 += cols;  // the same physical columns, one image over
+        d.box_c1 += cols;
       } else {
         const int c = grid_.cell_of(static_cast<std::int32_t>(i));
         int col = grid_.col(c), row = grid_.row(c);
@@ -709,19 +1022,12 @@ bool Engine::process_disk_event_body(std::uint32_t i, EventRecord* rec) {
 }
 
 bool Engine::step(double max_time_s) {
-  double t_global = kInf;
-  if (pending_vibration_) t_global = pending_vibration_->applies_from_s;
-  if (pending_intruder_) t_global = std::min(t_global, pending_intruder_->at_s);
+  const double t_global = next_global_time();
   const double t_disk = calendar_.empty() ? kInf : calendar_.top_time();
   const double t = std::min(t_global, t_disk);
   if (!(t <= max_time_s)) return false;
   if (t_global <= t_disk) {
-    now_ = std::max(now_, t_global);
-    if (pending_vibration_ && pending_vibration_->applies_from_s <= t_global) {
-      apply_vibration();
-    } else {
-      try_insert_intruder();
-    }
+    process_global_event(t_global);
     return true;
   }
   process_disk_event(calendar_.top());
@@ -736,211 +1042,6 @@ void Engine::advance_to(double t_s) {
   while (step(t_s)) {
   }
   now_ = t_s;
-}
-
-// --- vibration changes -------------------------------------------------------------------
-
-VibrationChange Engine::request_vibration(double frequency_hz, double gamma, double amplitude_m) {
-  auto bad = [](double x) { return !std::isfinite(x); };
-  if (bad(frequency_hz) || bad(gamma) || bad(amplitude_m))
-    throw std::invalid_argument(
-        "set_vibration: frequency, gamma and amplitude must be finite numbers");
-  if (gamma > 0.0 && amplitude_m > 0.0)
-    throw std::invalid_argument("set_vibration: give gamma or amplitude_m, not both");
-  if (frequency_hz < 0.0)
-    throw std::invalid_argument("set_vibration: frequency_hz must be > 0 (or 0 to keep it)");
-  if (gamma < 0.0 || amplitude_m < 0.0)
-    throw std::invalid_argument(
-        "set_vibration: gamma and amplitude_m must be >= 0 (0 keeps the amplitude)");
-  const double f = frequency_hz > 0.0 ? frequency_hz : floor_.frequency_hz();
-  const double omega = 2.0 * kPi * f;
-  double a;
-  if (amplitude_m > 0.0) {
-    a = amplitude_m;
-  } else if (gamma > 0.0) {
-    a = gamma * g_ / (omega * omega);
-  } else {
-    // Keep Gamma when only the frequency changes (Gamma is what the paper holds fixed).
-    a = floor_.gamma(g_) * g_ / (omega * omega);
-    if (g_ <= 0.0) a = floor_.amplitude_m;
-  }
-  return schedule_vibration(f, a);
-}
-
-VibrationChange Engine::request_vibration_exact(double frequency_hz, double gamma) {
-  if (!std::isfinite(frequency_hz) || !std::isfinite(gamma))
-    throw std::invalid_argument("set_vibration: frequency and gamma must be finite numbers");
-  const double omega = 2.0 * kPi * frequency_hz;
-  return schedule_vibration(frequency_hz, g_ > 0.0 ? gamma * g_ / (omega * omega) : 0.0);
-}
-
-VibrationChange Engine::schedule_vibration(double f, double a) {
-  char buf[256];
-  if (!limits::kFrequencyHz.contains(f)) {
-    std::snprintf(buf, sizeof buf, "set_vibration: frequency_hz = %g: must be %s", f,
-                  limits::kFrequencyHz.text().c_str());
-    throw std::invalid_argument(buf);
-  }
-  const double omega = 2.0 * kPi * f;
-  const double gamma = g_ > 0.0 ? a * omega * omega / g_ : 0.0;
-  // A tiny margin for the round trip Gamma -> A -> Gamma at the range's ends.
-  if (!(gamma >= limits::kGamma.lo && gamma <= limits::kGamma.hi * (1.0 + 1e-12))) {
-    std::snprintf(buf, sizeof buf, "set_vibration: Gamma = %g (A = %g m at f = %g Hz): must be %s",
-                  gamma, a, f, limits::kGamma.text().c_str());
-    throw std::invalid_argument(buf);
-  }
-  if (a + 0.5 * scene_.granule_diameter_m >= ceiling_) {
-    std::snprintf(buf, sizeof buf,
-                  "set_vibration: amplitude A = %g m (Gamma = %g at f = %g Hz) reaches the "
-                  "ceiling: A + d0/2 must be < %g m (container.ceiling_d0)",
-                  a, gamma, f, ceiling_);
-    throw std::invalid_argument(buf);
-  }
-  // Next instant with cos(phase) = 0, strictly after now.
-  const double phi = floor_.phase(now_);
-  double k = std::floor((phi - 0.5 * kPi) / kPi) + 1.0;
-  double phi_next = 0.5 * kPi + k * kPi;
-  if (floor_.omega_radps <= 0.0) phi_next = phi;
-  const double t_apply =
-      floor_.omega_radps > 0.0 ? now_ + (phi_next - phi) / floor_.omega_radps : now_;
-  VibrationChange c;
-  c.frequency_hz = f;
-  c.amplitude_m = a;
-  c.gamma = gamma;
-  c.applies_from_s = t_apply;
-  pending_vibration_ = c;
-  // Floor predictions must not reach past the change: re-predict floor-capable disks.
-  for (std::uint32_t i = 0; i < disks_.size(); ++i)
-    if (disks_[i].ev_time > t_apply) predict(i);
-  return c;
-}
-
-void Engine::apply_vibration() {
-  const VibrationChange c = *pending_vibration_;
-  pending_vibration_.reset();
-  const double phi = floor_.phase(now_);
-  // Keep the phase continuous; reduce it to [0, 2 pi) to keep cos/sin accurate.
-  floor_.phase0_rad = std::fmod(phi, 2.0 * kPi);
-  floor_.t0_s = now_;
-  floor_.omega_radps = 2.0 * kPi * c.frequency_hz;
-  floor_.amplitude_m = c.amplitude_m;
-  floor_cache_t_ = std::numeric_limits<double>::quiet_NaN();
-  horizon_s_ = std::min(0.01, 0.25 / c.frequency_hz);
-  update_boundary_rows();
-  for (std::uint32_t i = 0; i < disks_.size(); ++i) predict(i);
-}
-
-// --- intruder ----------------------------------------------------------------------------
-
-IntruderRequest Engine::request_intruder(double diameter_ratio, double mass_ratio, double height_d0,
-                                         double at_s) {
-  IntruderRequest r;
-  const double d0 = scene_.granule_diameter_m;
-  char buf[160];
-  if (!limits::kIntruderDiameterRatio.contains(diameter_ratio)) {
-    std::snprintf(buf, sizeof buf, "diameter_ratio = %g: must be a finite number %s",
-                  diameter_ratio, limits::kIntruderDiameterRatio.text().c_str());
-    r.message = buf;
-    return r;
-  }
-  if (!limits::kIntruderMassRatio.contains(mass_ratio)) {
-    std::snprintf(buf, sizeof buf, "mass_ratio = %g: must be a finite number %s", mass_ratio,
-                  limits::kIntruderMassRatio.text().c_str());
-    r.message = buf;
-    return r;
-  }
-  if (!std::isfinite(height_d0) || !std::isfinite(at_s)) {
-    r.message = "height and time must be finite numbers";
-    return r;
-  }
-  const double dI = diameter_ratio * d0;
-  try {  // the same fit rules as a scene file's intruder (one validator)
-    IntruderSpec spec = scene_.intruder;
-    spec.diameter_ratio = diameter_ratio;
-    spec.mass_ratio = mass_ratio;
-    spec.height_d0 = height_d0;
-    validate_intruder(scene_, spec);
-  } catch (const SceneError& e) {
-    r.message = e.what();
-    return r;
-  }
-  const double y = height_d0 * d0;
-  if (y - 0.5 * dI <= floor_.amplitude_m || y + 0.5 * dI >= ceiling_) {
-    std::snprintf(buf, sizeof buf,
-                  "intruder at height %g d0 would touch the floor's range or the ceiling",
-                  height_d0);
-    r.message = buf;
-    return r;
-  }
-  if (intruder_ || pending_intruder_) {
-    r.message = "an intruder is already present or pending";
-    return r;
-  }
-  if (scene_.num_granules < 1) {
-    r.message = "no granule to replace";
-    return r;
-  }
-  pending_intruder_ = PendingIntruder{diameter_ratio, mass_ratio, height_d0, std::max(at_s, now_)};
-  r.accepted = true;
-  std::snprintf(buf, sizeof buf, "intruder d_I/d0 = %g, m_I/m0 = %g scheduled at t = %.6f s",
-                diameter_ratio, mass_ratio, pending_intruder_->at_s);
-  r.message = buf;
-  return r;
-}
-
-void Engine::try_insert_intruder() {
-  const PendingIntruder p = *pending_intruder_;
-  const double d0 = scene_.granule_diameter_m;
-  const double a = 0.5 * p.diameter_ratio * d0;
-  const Vec2 centre(0.5 * width_, p.height_d0 * d0);
-  // The granule to replace: the highest one now (it is in flight, so the bed is least
-  // disturbed). Ties by index.
-  std::uint32_t victim = 0;
-  double best_y = -kInf;
-  for (std::uint32_t i = 0; i < disks_.size(); ++i) {
-    const double y = position_at(disks_[i], now_).y();
-    if (!disks_[i].intruder && disks_[i].radius > 0.0 && y > best_y) {
-      best_y = y;
-      victim = i;
-    }
-  }
-  // The spot must be free of every other disk (periodic images included).
-  bool free = true;
-  for (std::uint32_t i = 0; i < disks_.size() && free; ++i) {
-    if (i == victim || disks_[i].radius <= 0.0) continue;
-    const Vec2 ri = position_at(disks_[i], now_);
-    for (double shift : {-width_, 0.0, width_}) {
-      if (!scene_.periodic_x && shift != 0.0) continue;
-      if ((Vec2(ri.x() + shift, ri.y()) - centre).norm() < a + disks_[i].radius) free = false;
-    }
-  }
-  if (!free) {
-    pending_intruder_->at_s = now_ + 1e-3;  // wait until the spot is free
-    return;
-  }
-  pending_intruder_.reset();
-  advance(victim);
-  Disk& d = disks_[victim];
-  const double e_before = 0.5 * d.mass * d.v.squaredNorm() + 0.5 * d.inertia * d.omega * d.omega +
-                          d.mass * g_ * d.r.y();
-  d.r = centre;
-  d.v = Vec2::Zero();
-  d.omega = 0.0;
-  d.theta = 0.0;
-  d.radius = a;
-  d.mass = p.mass_ratio * scene_.granule_mass_kg;
-  d.inertia = scene_.inertia_factor * d.mass * a * a;
-  d.inv_mass = 1.0 / d.mass;
-  d.inv_inertia = 1.0 / d.inertia;
-  d.intruder = true;
-  d.image_x = 0;
-  d.last_collision = -kInf;
-  ++d.counter;
-  stats_.energy_inserted_J += d.mass * g_ * d.r.y() - e_before;
-  intruder_ = victim;
-  intruder_inserted_at_ = now_;
-  place_in_grid(victim);
-  predict(victim);
 }
 
 // --- diagnostics -------------------------------------------------------------------------

@@ -13,11 +13,12 @@ FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floo
   const double jerk = floor.max_jerk();
 
   // Cheap rejection: the disk's height is concave in time, so its minimum over the window is
-  // at an end; the floor never rises above +A.
+  // at an end; the floor never rises above its largest amplitude.
   const double window = q.t_max_s - q.t_now_s;
   if (!(window >= 0.0)) return out;
+  const double sign = q.motion_sign, offset = q.motion_offset_m;
   const double y_end = q.y_m + q.vy_mps * window - 0.5 * g * window * window;
-  const double top = floor.amplitude_m + q.radius_m + q.tolerance_m;
+  const double top = offset + floor.max_amplitude() + q.radius_m + q.tolerance_m;
   if (q.y_m > top && y_end > top) {
     out.time_s = q.t_max_s;
     return out;
@@ -28,12 +29,12 @@ FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floo
     out.iterations = it + 1;
     const double t = q.t_now_s + tau;
     const bool first = it == 0 && !std::isnan(q.floor_y_now_m);
-    const double yf = first ? q.floor_y_now_m : floor.y(t);
-    const double vf = first ? q.floor_vy_now_mps : floor.vy(t);
+    const double yf = first ? q.floor_y_now_m : sign * floor.y(t) + offset;
+    const double vf = first ? q.floor_vy_now_mps : sign * floor.vy(t);
     const double h = q.y_m + q.vy_mps * tau - 0.5 * g * tau * tau - q.radius_m - yf;
     const double hd = q.vy_mps - g * tau - vf;
     if (h <= q.tolerance_m) {
-      const double hdd = -g - floor.ay(t);
+      const double hdd = -g - sign * floor.ay(t);
       if (hd < 0.0 || (hd == 0.0 && hdd < 0.0) || (h < -q.tolerance_m && hd <= 0.0)) {
         out.found = true;
         out.below_floor = h < -q.tolerance_m;
@@ -54,7 +55,7 @@ FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floo
       // Resting and receding at once (h ~ 0, h' ~ 0): the floor is decelerating faster than
       // gravity (h'' >= 0). A third-order bound keeps h'' >= 0, hence h >= 0, for
       // s < hdd / jerk; otherwise take the smallest representable step forward.
-      const double hdd = -g - floor.ay(t);
+      const double hdd = -g - sign * floor.ay(t);
       step = (jerk > 0.0 && hdd > 0.0) ? 0.5 * hdd / jerk : 0.0;
       step = std::max(step, 4e-15 * (1.0 + std::abs(t)));
     }

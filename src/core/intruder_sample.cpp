@@ -10,6 +10,7 @@ IntruderSample intruder_sample(const std::optional<DiskState>& intruder, double 
   if (!intruder) return s;
   const DiskState& d = *intruder;
   s.present = true;
+  s.id = d.intruder_id;
   s.inserted_at_s = inserted_at_s;
   s.x_m = d.position_m.x();
   s.x_unwrapped_m =
@@ -34,6 +35,20 @@ IntruderSample intruder_sample(const Engine& engine, std::uint32_t trial) {
                       scene.granule_mass_kg, engine.time(), engine.intruder_inserted_at_s());
   s.trial = trial;
   return s;
+}
+
+std::vector<IntruderSample> intruder_samples(const Engine& engine, std::uint32_t trial) {
+  std::vector<IntruderSample> out;
+  const Scene& scene = engine.scene();
+  for (const IntruderInfo& in : engine.intruders()) {
+    if (!in.present) continue;
+    IntruderSample s = intruder_sample(engine.disk(in.index), engine.width_m(), scene.periodic_x,
+                                       scene.granule_diameter_m, scene.granule_mass_kg,
+                                       engine.time(), in.inserted_at_s);
+    s.trial = trial;
+    out.push_back(s);
+  }
+  return out;
 }
 
 }  // namespace vibrobed

@@ -68,8 +68,9 @@ std::string quoted(const std::string& s) {
   return out + "\"";
 }
 
-[[noreturn]] void fail(const char* key, const std::string& value, const std::string& problem) {
-  throw SceneError(key, std::string(key) + " = " + value + ": " + problem);
+[[noreturn]] void fail(const std::string& key, const std::string& value,
+                       const std::string& problem) {
+  throw SceneError(key, key + " = " + value + ": " + problem);
 }
 
 /// An interval of allowed values; infinite ends are unbounded.
@@ -109,7 +110,8 @@ Range carried(const limits::Interval& in) {
   return {in.lo, false, in.hi, false};
 }
 
-void check(const char* key, double x, const Range& range, const std::string& condition = "") {
+void check(const std::string& key, double x, const Range& range,
+           const std::string& condition = "") {
   if (range.contains(x)) return;
   std::string allowed = "must be a finite number";
   const std::string bounds = range.text();
@@ -118,8 +120,8 @@ void check(const char* key, double x, const Range& range, const std::string& con
   fail(key, num(x), allowed);
 }
 
-void check_contact(const Scene& s, const ContactParams& c, const char* mu_key,
-                   const char* beta0_key, const char* e0_key) {
+void check_contact(const Scene& s, const ContactParams& c, const std::string& mu_key,
+                   const std::string& beta0_key, const std::string& e0_key) {
   check(mu_key, c.mu, carried(limits::kMu));
   check(beta0_key, c.beta0, carried(limits::kBeta0));
   // Constant model: e = 1 - e0 must itself be a restitution coefficient; Eq. 5: e0 > 1
@@ -203,36 +205,89 @@ void check_name(const std::string& name) {
 
 }  // namespace
 
-void validate_intruder(const Scene& s, const IntruderSpec& in) {
-  check("intruder.diameter_ratio", in.diameter_ratio, carried(limits::kIntruderDiameterRatio));
-  check("intruder.mass_ratio", in.mass_ratio, carried(limits::kIntruderMassRatio));
-  check("intruder.height_d0", in.height_d0, above(0));
+void validate_intruder_keys(const IntruderSpec& in, const std::string& prefix) {
+  const std::string p = prefix + ".";
+  check(p + "insert_time_s", in.insert_time_s, at_least(0));
+  check(p + "diameter_ratio", in.diameter_ratio, carried(limits::kIntruderDiameterRatio));
+  check(p + "mass_ratio", in.mass_ratio, carried(limits::kIntruderMassRatio));
+  check(p + "height_d0", in.height_d0, above(0));
+  if (in.x_d0) check(p + "x_d0", *in.x_d0, Range{});
+}
+
+void validate_intruder(const Scene& s, const IntruderSpec& in, const std::string& prefix) {
+  const std::string p = prefix + ".";
+  validate_intruder_keys(in, prefix);
 
   const double d = in.diameter_ratio;
   if (s.periodic_x) {
     // The intruder must not touch its own periodic image, and a granule must pass beside it.
     if (!(d <= s.width_d0 - 1.0)) {
-      fail("intruder.diameter_ratio", num(d),
+      fail(p + "diameter_ratio", num(d),
            "the intruder must fit the box: must be <= container.width_d0 - 1 = " +
                num(s.width_d0 - 1.0) + " with container.periodic_x = true");
     }
   } else if (!(d < s.width_d0)) {
-    fail("intruder.diameter_ratio", num(d),
+    fail(p + "diameter_ratio", num(d),
          "the intruder must fit the box: must be < container.width_d0 = " + num(s.width_d0) +
              " with container.periodic_x = false");
   }
   const double a = floor_top_d0(s);
   if (!(in.height_d0 - d / 2 > a)) {
-    fail("intruder.height_d0", num(in.height_d0),
-         "the intruder must start above the floor: must be > intruder.diameter_ratio / 2 + "
-         "A/d0 = " +
+    fail(p + "height_d0", num(in.height_d0),
+         "the intruder must start above the floor: must be > " + p +
+             "diameter_ratio / 2 + "
+             "A/d0 = " +
              approx(d / 2 + a) + " (" + floor_top_text(s) + ")");
   }
   if (!(in.height_d0 + d / 2 < s.ceiling_d0)) {
-    fail("intruder.height_d0", num(in.height_d0),
-         "the intruder must start below the ceiling: must be < container.ceiling_d0 - "
-         "intruder.diameter_ratio / 2 = " +
-             num(s.ceiling_d0 - d / 2));
+    fail(p + "height_d0", num(in.height_d0),
+         "the intruder must start below the ceiling: must be < container.ceiling_d0 - " + p +
+             "diameter_ratio / 2 = " + num(s.ceiling_d0 - d / 2));
+  }
+  if (in.x_d0) {
+    const double x = *in.x_d0;
+    if (s.periodic_x) {
+      check(p + "x_d0", x, Range{0, false, s.width_d0, true}, "(container.periodic_x = true)");
+    } else {  // in the container's frame (shaking walls carry the spot with them)
+      check(p + "x_d0", x, Range{d / 2, true, s.width_d0 - d / 2, true},
+            "(between the side walls: diameter_ratio / 2 < x_d0 < container.width_d0 - "
+            "diameter_ratio / 2)");
+    }
+  }
+  if (in.replaces != ReplaceRule::Highest && in.replaces != ReplaceRule::Nearest &&
+      in.replaces != ReplaceRule::Random) {
+    fail(p + "replaces", num(static_cast<long long>(in.replaces)),
+         "must be highest, nearest or random");
+  }
+  if (in.granule_contact)
+    check_contact(s, *in.granule_contact, p + "contact.granule.mu", p + "contact.granule.beta0",
+                  p + "contact.granule.e0");
+  if (in.wall_contact)
+    check_contact(s, *in.wall_contact, p + "contact.wall.mu", p + "contact.wall.beta0",
+                  p + "contact.wall.e0");
+}
+
+void validate_protocol_step(const Scene& s, const ProtocolStep& st, const std::string& prefix) {
+  const std::string p = prefix + ".";
+  check(p + "at_s", st.at_s, carried(limits::kProtocolAtS));
+  check(p + "ramp_s", st.ramp_s, carried(limits::kRampS));
+  if (st.frequency_hz) check(p + "frequency_hz", *st.frequency_hz, carried(limits::kFrequencyHz));
+  if (st.gamma && st.amplitude_m) {
+    fail(p + "amplitude_m", num(*st.amplitude_m),
+         "give " + p + "gamma or " + p + "amplitude_m, not both");
+  }
+  if (st.gamma) check(p + "gamma", *st.gamma, carried(limits::kGamma));
+  if (st.amplitude_m) {
+    check(p + "amplitude_m", *st.amplitude_m, Range{0, false, s.ceiling_m(), true},
+          "(below the ceiling; the resulting Gamma must be " + limits::kGamma.text() + ")");
+  }
+  if (st.horizontal_amplitude_m) {
+    check(p + "horizontal_amplitude_m", *st.horizontal_amplitude_m,
+          carried(limits::kHorizontalAmplitudeM));
+  }
+  if (st.horizontal_frequency_hz) {
+    check(p + "horizontal_frequency_hz", *st.horizontal_frequency_hz,
+          carried(limits::kFrequencyHz));
   }
 }
 
@@ -246,6 +301,24 @@ void validate(const Scene& s) {
   check("vibration.frequency_hz", s.frequency_hz, carried(limits::kFrequencyHz));
   check("vibration.gamma", s.gamma, carried(limits::kGamma));
   check("vibration.gravity_mps2", s.gravity_mps2, carried(limits::kGravityMps2));
+  check("vibration.horizontal_amplitude_m", s.horizontal_amplitude_m,
+        carried(limits::kHorizontalAmplitudeM));
+  if (s.horizontal_amplitude_m > 0.0) {
+    check("vibration.horizontal_frequency_hz", s.horizontal_frequency_hz,
+          carried(limits::kFrequencyHz), "with vibration.horizontal_amplitude_m > 0");
+    const double w = 2.0 * kPi * s.horizontal_frequency_hz;
+    const double accel = s.horizontal_amplitude_m * w * w;
+    if (!(accel <= limits::kMaxHorizontalAccelMps2)) {
+      fail("vibration.horizontal_amplitude_m", num(s.horizontal_amplitude_m),
+           "the horizontal acceleration A_x (2 pi f_x)^2 = " + approx(accel) +
+               " m/s^2 must be <= " + approx(limits::kMaxHorizontalAccelMps2) +
+               " (20 g; vibration.horizontal_frequency_hz = " + num(s.horizontal_frequency_hz) +
+               ")");
+    }
+  } else {
+    check("vibration.horizontal_frequency_hz", s.horizontal_frequency_hz, at_least(0));
+  }
+  check("vibration.horizontal_phase_rad", s.horizontal_phase_rad, Range{});
 
   if (s.num_granules < limits::kMinGranules || s.num_granules > limits::kMaxGranules) {
     fail("granule.count", num(static_cast<long long>(s.num_granules)),
@@ -287,12 +360,6 @@ void validate(const Scene& s) {
     check("collapse.tc_s", s.tc_s, at_least(0));
   }
 
-  check("intruder.insert_time_s", s.intruder.insert_time_s, at_least(0));
-  check("intruder.diameter_ratio", s.intruder.diameter_ratio,
-        carried(limits::kIntruderDiameterRatio));
-  check("intruder.mass_ratio", s.intruder.mass_ratio, carried(limits::kIntruderMassRatio));
-  check("intruder.height_d0", s.intruder.height_d0, above(0));
-
   check("run.duration_s", s.duration_s, above(0));
 
   check("numerics.floor_tolerance_m", s.floor_tolerance_m,
@@ -331,7 +398,30 @@ void validate(const Scene& s) {
              num(s.ceiling_d0) + ", above " + floor_top_text(s) + ")");
   }
 
-  if (s.intruder.enabled) validate_intruder(s, s.intruder);
+  if (s.intruders.size() > limits::kMaxIntruders) {
+    fail("intruders", num(static_cast<long long>(s.intruders.size())) + " entries",
+         "at most " + std::to_string(limits::kMaxIntruders) + " intruders");
+  }
+  if (s.intruders.size() >= static_cast<std::size_t>(s.num_granules)) {
+    fail("intruders", num(static_cast<long long>(s.intruders.size())) + " entries",
+         "each intruder replaces a granule: must be fewer than granule.count = " +
+             num(static_cast<long long>(s.num_granules)));
+  }
+  for (std::size_t k = 0; k < s.intruders.size(); ++k)
+    validate_intruder(s, s.intruders[k], "intruders." + std::to_string(k));
+  if (s.protocol.size() > limits::kMaxProtocolSteps) {
+    fail("vibration.protocol", num(static_cast<long long>(s.protocol.size())) + " steps",
+         "at most " + std::to_string(limits::kMaxProtocolSteps) + " steps");
+  }
+  for (std::size_t k = 0; k < s.protocol.size(); ++k) {
+    const std::string prefix = "vibration.protocol." + std::to_string(k);
+    validate_protocol_step(s, s.protocol[k], prefix);
+    if (k > 0 && s.protocol[k].at_s < s.protocol[k - 1].at_s + s.protocol[k - 1].ramp_s) {
+      fail(prefix + ".at_s", num(s.protocol[k].at_s),
+           "steps must follow each other: must be >= the previous step's at_s + ramp_s = " +
+               num(s.protocol[k - 1].at_s + s.protocol[k - 1].ramp_s));
+    }
+  }
 }
 
 }  // namespace vibrobed

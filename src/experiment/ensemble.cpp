@@ -51,19 +51,22 @@ Shard Shard::parse(const std::string& text) {
 namespace {
 Scene trial_scene(const EnsembleSpec& spec, const IntruderType& type) {
   Scene scene = spec.base;
-  scene.intruder.enabled = true;
-  scene.intruder.diameter_ratio = type.diameter_ratio;
-  scene.intruder.mass_ratio = type.mass_ratio;
+  // One intruder per trial: the base scene's first entry (or the defaults) with this type.
+  IntruderSpec in = scene.intruders.empty() ? IntruderSpec{} : scene.intruders.front();
+  in.diameter_ratio = type.diameter_ratio;
+  in.mass_ratio = type.mass_ratio;
+  scene.intruders.assign(1, in);
   return scene;
 }
 }  // namespace
 
 std::vector<TrialSpec> plan_trials(const EnsembleSpec& spec, const std::string& extension) {
   const double duration = spec.effective_duration_s();
-  if (!(spec.base.intruder.insert_time_s < duration))
-    throw std::invalid_argument(
-        fmt::format("intruder.insert_time_s = {} must be before the end of the run ({} s)",
-                    spec.base.intruder.insert_time_s, duration));
+  const double t0 = spec.base.intruders.empty() ? IntruderSpec{}.insert_time_s
+                                                : spec.base.intruders.front().insert_time_s;
+  if (!(t0 < duration))
+    throw std::invalid_argument(fmt::format(
+        "intruder.insert_time_s = {} must be before the end of the run ({} s)", t0, duration));
   if (spec.trials_per_type < 1)
     throw std::invalid_argument(
         fmt::format("--trials {}: need at least 1 trial per type", spec.trials_per_type));

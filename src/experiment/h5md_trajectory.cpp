@@ -251,8 +251,9 @@ H5mdTrialWriter::H5mdTrialWriter(const fs::path& path, const TrialRecord& header
       const double edges[2] = {scene.width_m(), scene.ceiling_m()};
       write_fixed(box.get(), "edges", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {2}, edges);
     }
-    w.diameter_ratio = scene.intruder.diameter_ratio;
-    w.mass_ratio = scene.intruder.mass_ratio;
+    const IntruderSpec in = scene.intruders.empty() ? IntruderSpec{} : scene.intruders.front();
+    w.diameter_ratio = in.diameter_ratio;
+    w.mass_ratio = in.mass_ratio;
     w.series.emplace_back(g, "position", std::vector<hsize_t>{1, 2});
     w.series.emplace_back(g, "velocity", std::vector<hsize_t>{1, 2});
     w.series.emplace_back(g, "angle", std::vector<hsize_t>{1});

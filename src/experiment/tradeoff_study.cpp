@@ -528,13 +528,16 @@ void tradeoff_study(const TradeoffOptions& o) {
   apply_preset(refscene, o.reference);
   const Knobs ref = knobs_of(refscene);
   ctx.bed = main;
-  ctx.bed.intruder.enabled = false;
+  ctx.bed.intruders.clear();
   ctx.wave = wave;
-  ctx.wave.intruder.enabled = false;
+  ctx.wave.intruders.clear();
   ctx.intruder = main;
-  ctx.intruder.intruder.enabled = true;
-  ctx.intruder.intruder.diameter_ratio = o.intruder_diameter;
-  ctx.intruder.intruder.mass_ratio = o.intruder_mass;
+  {
+    IntruderSpec in = ctx.intruder.intruders.empty() ? IntruderSpec{} : ctx.intruder.intruders[0];
+    in.diameter_ratio = o.intruder_diameter;
+    in.mass_ratio = o.intruder_mass;
+    ctx.intruder.intruders.assign(1, in);
+  }
   validate(ctx.bed);
   validate(ctx.wave);
   validate(ctx.intruder);

@@ -80,7 +80,7 @@ RunResult run_point(const Scene& base, const RunPoint& p, const WavelengthStudyO
   scene.frequency_hz = p.f_hz;
   scene.gamma = p.gamma;
   scene.num_granules = p.N;
-  scene.intruder.enabled = false;
+  scene.intruders.clear();
   try {
     validate(scene);
     Engine engine(scene);

@@ -15,10 +15,10 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <initializer_list>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <limits>
 #include <map>
 #include <set>
@@ -63,18 +63,24 @@ std::vector<Field> make_fields() {
       {"container.ceiling_d0", VIBROBED_FIELD(double, ceiling_d0),
        "a finite number in (0, 100000], above the initial lattice",
        "ceiling height above the mean floor / d0 [-]"},
-      {"vibration.frequency_hz", VIBROBED_FIELD(double, frequency_hz), "a finite number in [1, 500]",
-       "f [Hz]"},
+      {"vibration.frequency_hz", VIBROBED_FIELD(double, frequency_hz),
+       "a finite number in [1, 500]", "f [Hz]"},
       {"vibration.gamma", VIBROBED_FIELD(double, gamma), "a finite number in [0, 20]",
        "Gamma = A (2 pi f)^2 / g [-]"},
-      {"vibration.gravity_mps2", VIBROBED_FIELD(double, gravity_mps2), "a finite number in [0, 100]",
-       "g [m/s^2]"},
+      {"vibration.gravity_mps2", VIBROBED_FIELD(double, gravity_mps2),
+       "a finite number in [0, 100]", "g [m/s^2]"},
+      {"vibration.horizontal_amplitude_m", VIBROBED_FIELD(double, horizontal_amplitude_m),
+       "a finite number in [0, 1]", "A_x of x_c = A_x sin(2 pi f_x t + phi_x), 0: off [m]"},
+      {"vibration.horizontal_frequency_hz", VIBROBED_FIELD(double, horizontal_frequency_hz),
+       "a finite number in [1, 500] when horizontal_amplitude_m > 0", "f_x [Hz]"},
+      {"vibration.horizontal_phase_rad", VIBROBED_FIELD(double, horizontal_phase_rad),
+       "a finite number", "phi_x [rad]"},
       {"granule.count", VIBROBED_FIELD(int, num_granules), "an integer in [1, 100000]",
        "N, number of granules [-]"},
-      {"granule.diameter_m", VIBROBED_FIELD(double, granule_diameter_m), "a finite number in [1e-06, 1]",
-       "d0 [m]"},
-      {"granule.mass_kg", VIBROBED_FIELD(double, granule_mass_kg), "a finite number in [1e-12, 1000]",
-       "m0 [kg]"},
+      {"granule.diameter_m", VIBROBED_FIELD(double, granule_diameter_m),
+       "a finite number in [1e-06, 1]", "d0 [m]"},
+      {"granule.mass_kg", VIBROBED_FIELD(double, granule_mass_kg),
+       "a finite number in [1e-12, 1000]", "m0 [kg]"},
       {"granule.inertia_factor", VIBROBED_FIELD(double, inertia_factor),
        "a finite number in (0, 1]", "q in I = q m a^2 [-]"},
       {"initial.lattice_spacing_d0", VIBROBED_FIELD(double, lattice_spacing_d0),
@@ -86,11 +92,11 @@ std::vector<Field> make_fields() {
   };
   const auto contact = [&f](const std::string& map, Ref<double> mu, Ref<double> beta0,
                             Ref<double> e0) {
-    f.push_back({"contact." + map + ".mu", mu, "a finite number in [0, 2]", "Coulomb friction [-]"});
+    f.push_back(
+        {"contact." + map + ".mu", mu, "a finite number in [0, 2]", "Coulomb friction [-]"});
     f.push_back({"contact." + map + ".beta0", beta0, "a finite number in [-1, 1]",
                  "maximum tangential restitution [-]"});
-    f.push_back({"contact." + map + ".e0", e0,
-                 "a finite number in [0, 1]",
+    f.push_back({"contact." + map + ".e0", e0, "a finite number in [0, 1]",
                  "e(v) = 1 - e0 (v/v0)^0.2 [-]"});
   };
   contact("granule_granule", VIBROBED_FIELD(double, granule_granule.mu),
@@ -116,17 +122,6 @@ std::vector<Field> make_fields() {
        "TC model contact duration [s]"},
       {"collapse.v_rebound_mps", VIBROBED_FIELD(double, v_rebound_mps), "a finite number in [0, 1]",
        "minimum normal rebound speed, 0: off [m/s]"},
-      {"intruder.enabled", VIBROBED_FIELD(bool, intruder.enabled), "true or false",
-       "insert an intruder"},
-      {"intruder.insert_time_s", VIBROBED_FIELD(double, intruder.insert_time_s),
-       "a finite number >= 0", "t0, insertion time [s]"},
-      {"intruder.diameter_ratio", VIBROBED_FIELD(double, intruder.diameter_ratio),
-       "a finite number in [0.1, 100000] that fits the box", "d_I / d0 [-]"},
-      {"intruder.mass_ratio", VIBROBED_FIELD(double, intruder.mass_ratio), "a finite number in [0.001, 10000]",
-       "m_I / m0 [-]"},
-      {"intruder.height_d0", VIBROBED_FIELD(double, intruder.height_d0),
-       "a finite number > 0, between floor and ceiling",
-       "centre height above the mean floor / d0 [-]"},
       {"run.duration_s", VIBROBED_FIELD(double, duration_s), "a finite number > 0",
        "run length [s]"},
       {"numerics.floor_tolerance_m", VIBROBED_FIELD(double, floor_tolerance_m),
@@ -150,10 +145,200 @@ const std::vector<Field>& fields() {
   return table;
 }
 
+// ---------------------------------------------------------------------------------------
+// List entries: `intruders:` (and the one-entry shorthand `intruder:`) and
+// `vibration.protocol:`. Each entry is a map whose keys (dotted when nested) come from a
+// small table of its own, like fields() for the scene.
+
+template <typename T>
+struct ItemField {
+  std::string key;  ///< dotted key inside the entry ("contact.granule.mu")
+  std::string allowed;
+  std::string doc;
+  /// Sets the value from text; returns the problem or "".
+  std::string (*set)(T&, const std::string& text, bool plain);
+  /// The value as YAML text, "" when unset (not written).
+  std::string (*text)(const T&);
+};
+
+std::string parse_number_text(const std::string& text, bool plain, double& out);
+std::string format_number(double x);
+std::string one_line(const std::string& s);
+
+#define VIBROBED_ITEM_NUMBER(T, member)                          \
+  [](T& t, const std::string& text, bool plain) -> std::string { \
+    double v = 0;                                                \
+    std::string p = parse_number_text(text, plain, v);           \
+    if (p.empty()) t.member = v;                                 \
+    return p;                                                    \
+  },                                                             \
+      [](const T& t) -> std::string { return format_number(t.member); }
+#define VIBROBED_ITEM_OPTIONAL(T, member)                        \
+  [](T& t, const std::string& text, bool plain) -> std::string { \
+    double v = 0;                                                \
+    std::string p = parse_number_text(text, plain, v);           \
+    if (p.empty()) t.member = v;                                 \
+    return p;                                                    \
+  },                                                             \
+      [](const T& t) -> std::string { return t.member ? format_number(*t.member) : ""; }
+#define VIBROBED_ITEM_CONTACT(T, member, part)                                  \
+  [](T& t, const std::string& text, bool plain) -> std::string {                \
+    double v = 0;                                                               \
+    std::string p = parse_number_text(text, plain, v);                          \
+    if (p.empty()) {                                                            \
+      if (!t.member) t.member = ContactParams{kNaNValue, kNaNValue, kNaNValue}; \
+      t.member->part = v;                                                       \
+    }                                                                           \
+    return p;                                                                   \
+  },                                                                            \
+      [](const T& t) -> std::string { return t.member ? format_number(t.member->part) : ""; }
+
+constexpr double kNaNValue = std::numeric_limits<double>::quiet_NaN();
+
+std::string replace_rule_text(ReplaceRule r) {
+  switch (r) {
+    case ReplaceRule::Highest:
+      return "highest";
+    case ReplaceRule::Nearest:
+      return "nearest";
+    case ReplaceRule::Random:
+      return "random";
+  }
+  return fmt::format("{}", static_cast<int>(r));
+}
+
+const std::vector<ItemField<IntruderSpec>>& intruder_fields() {
+  static const std::vector<ItemField<IntruderSpec>> table = {
+      {"insert_time_s", "a finite number >= 0", "t0, insertion time [s]",
+       VIBROBED_ITEM_NUMBER(IntruderSpec, insert_time_s)},
+      {"diameter_ratio", "a finite number in [0.1, 100000] that fits the box", "d_I / d0 [-]",
+       VIBROBED_ITEM_NUMBER(IntruderSpec, diameter_ratio)},
+      {"mass_ratio", "a finite number in [0.001, 10000]", "m_I / m0 [-]",
+       VIBROBED_ITEM_NUMBER(IntruderSpec, mass_ratio)},
+      {"height_d0", "a finite number > 0, between floor and ceiling",
+       "centre height above the mean floor / d0 [-]",
+       VIBROBED_ITEM_NUMBER(IntruderSpec, height_d0)},
+      {"x_d0", "a finite number in the box (periodic: [0, W/d0); walls: clear of them)",
+       "centre x / d0, container frame, default W/2 [-]",
+       VIBROBED_ITEM_OPTIONAL(IntruderSpec, x_d0)},
+      {"replaces", "highest, nearest or random", "which granule it replaces, default highest",
+       [](IntruderSpec& t, const std::string& text, bool) -> std::string {
+         for (ReplaceRule r : {ReplaceRule::Highest, ReplaceRule::Nearest, ReplaceRule::Random}) {
+           if (text == replace_rule_text(r)) {
+             t.replaces = r;
+             return "";
+           }
+         }
+         return "expected highest, nearest or random, got \"" + one_line(text) + "\"";
+       },
+       [](const IntruderSpec& t) -> std::string { return replace_rule_text(t.replaces); }},
+      {"contact.granule.mu", "a finite number in [0, 2]", "own intruder-granule friction [-]",
+       VIBROBED_ITEM_CONTACT(IntruderSpec, granule_contact, mu)},
+      {"contact.granule.beta0", "a finite number in [-1, 1]", "own tangential restitution cap [-]",
+       VIBROBED_ITEM_CONTACT(IntruderSpec, granule_contact, beta0)},
+      {"contact.granule.e0", "a finite number in [0, 1]", "own restitution slope [-]",
+       VIBROBED_ITEM_CONTACT(IntruderSpec, granule_contact, e0)},
+      {"contact.wall.mu", "a finite number in [0, 2]", "own intruder-wall friction [-]",
+       VIBROBED_ITEM_CONTACT(IntruderSpec, wall_contact, mu)},
+      {"contact.wall.beta0", "a finite number in [-1, 1]", "own tangential restitution cap [-]",
+       VIBROBED_ITEM_CONTACT(IntruderSpec, wall_contact, beta0)},
+      {"contact.wall.e0", "a finite number in [0, 1]", "own restitution slope [-]",
+       VIBROBED_ITEM_CONTACT(IntruderSpec, wall_contact, e0)},
+  };
+  return table;
+}
+
+const std::vector<ItemField<ProtocolStep>>& protocol_fields() {
+  static const std::vector<ItemField<ProtocolStep>> table = {
+      {"at_s", "a finite number in [0, 1e9], >= the previous at_s + ramp_s",
+       "start, from t = 0 [s]", VIBROBED_ITEM_NUMBER(ProtocolStep, at_s)},
+      {"frequency_hz", "a finite number in [1, 500]", "target f, default: keep [Hz]",
+       VIBROBED_ITEM_OPTIONAL(ProtocolStep, frequency_hz)},
+      {"gamma", "a finite number in [0, 20]", "target Gamma, default: keep (not with amplitude_m)",
+       VIBROBED_ITEM_OPTIONAL(ProtocolStep, gamma)},
+      {"amplitude_m", "a finite number >= 0, Gamma in [0, 20]", "target A, default: keep [m]",
+       VIBROBED_ITEM_OPTIONAL(ProtocolStep, amplitude_m)},
+      {"ramp_s", "a finite number in [0, 1e6]", "ramp length, 0: a step [s]",
+       VIBROBED_ITEM_NUMBER(ProtocolStep, ramp_s)},
+      {"horizontal_amplitude_m", "a finite number in [0, 1]", "target A_x, default: keep [m]",
+       VIBROBED_ITEM_OPTIONAL(ProtocolStep, horizontal_amplitude_m)},
+      {"horizontal_frequency_hz", "a finite number in [1, 500]", "target f_x, default: keep [Hz]",
+       VIBROBED_ITEM_OPTIONAL(ProtocolStep, horizontal_frequency_hz)},
+  };
+  return table;
+}
+
+#undef VIBROBED_ITEM_NUMBER
+#undef VIBROBED_ITEM_OPTIONAL
+#undef VIBROBED_ITEM_CONTACT
+
+template <typename T>
+const ItemField<T>* find_item_field(const std::vector<ItemField<T>>& table,
+                                    const std::string& key) {
+  for (const auto& f : table)
+    if (f.key == key) return &f;
+  return nullptr;
+}
+
+template <typename T>
+std::string item_keys(const std::vector<ItemField<T>>& table) {
+  std::string out;
+  for (const auto& f : table) out += (out.empty() ? "" : ", ") + f.key;
+  return out;
+}
+
+/// One entry as a YAML flow map: {key: value, contact: {granule: {mu: ...}}}.
+template <typename T>
+std::string item_yaml(const std::vector<ItemField<T>>& table, const T& item) {
+  std::vector<std::pair<std::string, std::string>> plain;
+  std::map<std::string, std::vector<std::pair<std::string, std::string>>> nested;
+  std::vector<std::string> nested_order;
+  for (const auto& f : table) {
+    const std::string v = f.text(item);
+    if (v.empty()) continue;
+    const auto dot = f.key.find('.');
+    if (dot == std::string::npos) {
+      plain.emplace_back(f.key, v);
+    } else {  // contact.granule.mu: group by "contact.granule"
+      const auto last = f.key.rfind('.');
+      const std::string group = f.key.substr(0, last);
+      if (!nested.count(group)) nested_order.push_back(group);
+      nested[group].emplace_back(f.key.substr(last + 1), v);
+    }
+  }
+  std::string out = "{";
+  bool first = true;
+  for (const auto& [k, v] : plain) {
+    out += (first ? "" : ", ") + k + ": " + v;
+    first = false;
+  }
+  // Nested groups share their first part ("contact"): {contact: {granule: {...}, wall: {...}}}.
+  std::map<std::string, std::vector<std::string>> by_head;
+  std::vector<std::string> heads;
+  for (const std::string& g : nested_order) {
+    const std::string head = g.substr(0, g.find('.')), tail = g.substr(g.find('.') + 1);
+    if (!by_head.count(head)) heads.push_back(head);
+    std::string inner = tail + ": {";
+    bool f2 = true;
+    for (const auto& [k, v] : nested[g]) {
+      inner += (f2 ? "" : ", ") + k + ": " + v;
+      f2 = false;
+    }
+    by_head[head].push_back(inner + "}");
+  }
+  for (const std::string& h : heads) {
+    std::string inner;
+    for (const std::string& part : by_head[h]) inner += (inner.empty() ? "" : ", ") + part;
+    out += (first ? "" : ", ") + h + ": {" + inner + "}";
+    first = false;
+  }
+  return out + "}";
+}
+
 /// Every proper prefix of a key is a section: "contact", "contact.granule_granule", ...
 const std::set<std::string>& sections() {
   static const std::set<std::string> table = [] {
-    std::set<std::string> s;
+    std::set<std::string> s = {"intruder"};
     for (const Field& f : fields()) {
       for (std::size_t dot = f.key.find('.'); dot != std::string::npos;
            dot = f.key.find('.', dot + 1)) {
@@ -183,12 +368,28 @@ bool starts_with(const std::string& s, std::string_view prefix) {
 /// The names allowed directly inside `section` ("" = top level), in schema order.
 std::vector<std::string> children(const std::string& section) {
   std::vector<std::string> out;
+  if (section == "intruder") {
+    out.push_back("enabled");
+    for (const auto& f : intruder_fields()) {
+      const std::string child = f.key.substr(0, f.key.find('.'));
+      if (std::find(out.begin(), out.end(), child) == out.end()) out.push_back(child);
+    }
+    return out;
+  }
   const std::string prefix = section.empty() ? "" : section + ".";
   for (const Field& f : fields()) {
     if (!starts_with(f.key, prefix)) continue;
     const std::string rest = f.key.substr(prefix.size());
     const std::string child = rest.substr(0, rest.find('.'));
     if (std::find(out.begin(), out.end(), child) == out.end()) out.push_back(child);
+  }
+  // The lists, where they sit in the file.
+  if (section.empty()) {
+    const auto at = std::find(out.begin(), out.end(), "run");
+    out.insert(at, {"intruder", "intruders"});
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  } else if (section == "vibration") {
+    out.push_back("protocol");
   }
   return out;
 }
@@ -450,6 +651,14 @@ std::string format_double(double x) {
   return fmt::format("{}", x);
 }
 
+std::string parse_number_text(const std::string& text, bool plain, double& out) {
+  return parse(Scalar{text, plain}, out);
+}
+
+std::string format_number(double x) {
+  return format_double(x);
+}
+
 std::string double_quoted(const std::string& s) {
   std::string out = "\"";
   for (const char ch : s) {
@@ -543,11 +752,21 @@ class Loader {
     }
     resolve_intruder_contacts();
     try {
+      resolve_intruders();
       validate(scene_);
     } catch (const SceneError& e) {
-      const auto line = lines_.find(e.key());
+      std::string key = e.key(), what = e.what();
+      // The shorthand's entry is named as the file names it: intruder.*, not intruders.0.*.
+      const std::string entry = "intruders.0.";
+      const auto line = lines_.find(key);
+      if (shorthand_given_ && starts_with(key, entry)) {
+        key = "intruder." + key.substr(entry.size());
+        for (std::size_t at; (at = what.find(entry)) != std::string::npos;)
+          what.replace(at, entry.size(), "intruder.");
+      }
+      if (starts_with(what, origin_)) throw SceneError(key, what);  // from resolve_intruders
       const std::string where = origin_ + (line != lines_.end() ? ":" + line->second : "");
-      throw SceneError(e.key(), where + ": " + one_line(e.what()));
+      throw SceneError(key, where + ": " + one_line(what));
     }
     return scene_;
   }
@@ -636,6 +855,42 @@ class Loader {
       const std::string key = section.empty() ? name : section + "." + name;
       if (!seen.insert(name).second) fail(mark, key, "duplicate key", "");
 
+      if (key == "intruders") {
+        if (value.IsNull()) continue;
+        if (!value.IsSequence())
+          fail(mark, key, "expected a list of intruders, got " + kind(value),
+               "a list of maps with keys " + item_keys(intruder_fields()));
+        intruders_given_ = true;
+        for (std::size_t k = 0; k < value.size(); ++k) {
+          IntruderSpec spec;
+          walk_item(intruder_fields(), value[k], "intruders." + std::to_string(k), "", spec,
+                    nullptr);
+          scene_.intruders.push_back(spec);
+        }
+        continue;
+      }
+      if (key == "intruder") {
+        if (value.IsNull()) continue;
+        if (!value.IsMap())
+          fail(mark, key, "expected a map of keys, got " + kind(value), join(children(key)));
+        shorthand_given_ = true;
+        walk_item(intruder_fields(), value, "intruder", "", shorthand_, &shorthand_enabled_);
+        continue;
+      }
+      if (key == "vibration.protocol") {
+        if (value.IsNull()) continue;
+        if (!value.IsSequence())
+          fail(mark, key, "expected a list of steps, got " + kind(value),
+               "a list of maps with keys " + item_keys(protocol_fields()));
+        for (std::size_t k = 0; k < value.size(); ++k) {
+          ProtocolStep step;
+          walk_item(protocol_fields(), value[k], "vibration.protocol." + std::to_string(k), "",
+                    step, nullptr);
+          scene_.protocol.push_back(step);
+        }
+        continue;
+      }
+
       if (is_section(key)) {
         sections_seen_.insert(key);
         if (value.IsNull()) continue;  // an empty section: all defaults
@@ -656,6 +911,82 @@ class Loader {
       } else {
         unknown_key(mark, section, key);
       }
+    }
+  }
+
+  /// One list entry (or the `intruder:` map): keys from `table`, nested maps as dotted keys.
+  /// `enabled`: the shorthand's extra key (nullptr: not allowed).
+  template <typename T>
+  void walk_item(const std::vector<ItemField<T>>& table, const YAML::Node& map,
+                 const std::string& prefix, const std::string& path, T& item, bool* enabled) {
+    const std::string where = path.empty() ? prefix : prefix + "." + path;
+    if (!map.IsMap()) {
+      fail(map.Mark(), where, "expected a map of keys, got " + kind(map), item_keys(table));
+    }
+    std::set<std::string> seen;
+    for (const auto& pair : map) {
+      const YAML::Node key_node = pair.first;
+      const YAML::Node value = pair.second;
+      const YAML::Mark mark = key_node.Mark();
+      if (!key_node.IsScalar()) fail(mark, where, "keys must be names", item_keys(table));
+      const std::string name = key_node.Scalar();
+      const std::string dotted = path.empty() ? name : path + "." + name;
+      const std::string key = prefix + "." + dotted;
+      if (!seen.insert(name).second) fail(mark, key, "duplicate key", "");
+      if (enabled && path.empty() && name == "enabled") {
+        bool on = true;
+        if (!value.IsScalar()) fail(mark, key, "expected true or false", "true or false");
+        const std::string problem = parse(Scalar{value.Scalar(), plain(value, mark, key)}, on);
+        if (!problem.empty()) fail(mark, key, problem, "true or false");
+        *enabled = on;
+        continue;
+      }
+      if (value.IsMap()) {
+        bool group = false;
+        for (const auto& f : table) group = group || starts_with(f.key, dotted + ".");
+        if (!group) fail(mark, key, "unknown key", item_keys(table));
+        walk_item(table, value, prefix, dotted, item, nullptr);
+        continue;
+      }
+      const ItemField<T>* field = find_item_field(table, dotted);
+      if (field == nullptr) {
+        fail(mark, key, "unknown key (allowed in " + where + ": " + item_keys(table) + ")", "");
+      }
+      if (value.IsNull()) fail(mark, key, "missing value", field->allowed);
+      if (!value.IsScalar())
+        fail(mark, key, "expected a value, got " + kind(value), field->allowed);
+      const std::string problem = field->set(item, value.Scalar(), plain(value, mark, key));
+      if (!problem.empty()) fail(mark, key, problem, field->allowed);
+      if (mark.line >= 0) {
+        lines_[key] = std::to_string(mark.line + 1);
+        if (prefix == "intruder") lines_["intruders.0." + dotted] = lines_[key];
+      }
+    }
+  }
+
+  /// The intruder list: the shorthand becomes entry 0; partly given own contact maps take the
+  /// rest from the scene's intruder contacts.
+  void resolve_intruders() {
+    if (shorthand_given_ && intruders_given_) {
+      fail(YAML::Mark::null_mark(), "intruder",
+           "give intruder (one) or intruders (a list), not both", "");
+    }
+    if (shorthand_given_) {
+      if (shorthand_enabled_) {
+        scene_.intruders.assign(1, shorthand_);
+      } else {
+        validate_intruder_keys(shorthand_, "intruder");  // checked, though not inserted
+      }
+    }
+    for (IntruderSpec& in : scene_.intruders) {
+      auto fill = [](std::optional<ContactParams>& c, const ContactParams& from) {
+        if (!c) return;
+        if (std::isnan(c->mu)) c->mu = from.mu;
+        if (std::isnan(c->beta0)) c->beta0 = from.beta0;
+        if (std::isnan(c->e0)) c->e0 = from.e0;
+      };
+      fill(in.granule_contact, scene_.intruder_granule);
+      fill(in.wall_contact, scene_.intruder_wall);
     }
   }
 
@@ -693,6 +1024,8 @@ class Loader {
   std::set<std::string> given_;               ///< keys set by the file
   std::map<std::string, std::string> lines_;  ///< keys set by the file -> line ("12")
   std::set<std::string> sections_seen_;
+  bool intruders_given_ = false, shorthand_given_ = false, shorthand_enabled_ = true;
+  IntruderSpec shorthand_;
 };
 
 std::string trim(const std::string& s) {
@@ -758,6 +1091,18 @@ std::string scene_to_yaml(const Scene& scene) {
     }
     out += fmt::format("{}{}: {}  # {}\n", std::string(2 * (parts.size() - 1), ' '), parts.back(),
                        field_text(scene, field), field.doc);
+    if (field.key == "vibration.horizontal_phase_rad" && !scene.protocol.empty()) {
+      out += "  protocol:  # at_s, frequency_hz, gamma | amplitude_m, ramp_s, horizontal_*\n";
+      for (const ProtocolStep& st : scene.protocol)
+        out += "    - " + item_yaml(protocol_fields(), st) + "\n";
+    }
+    if (field.key == "collapse.v_rebound_mps") {
+      open.clear();
+      out += scene.intruders.empty() ? "\nintruders: []  # none\n"
+                                     : "\nintruders:  # inserted at insert_time_s; ids 0, 1, ...\n";
+      for (const IntruderSpec& in : scene.intruders)
+        out += "  - " + item_yaml(intruder_fields(), in) + "\n";
+    }
     if (field.key == "contact.granule_wall.e0" && !scene.intruder_contacts_set) {
       out +=
           "  # intruder_granule, intruder_wall: not set, the intruder uses the granule "
@@ -767,9 +1112,72 @@ std::string scene_to_yaml(const Scene& scene) {
   return out;
 }
 
+namespace {
+
+// --set intruder.KEY (the first intruder; intruder.enabled adds or removes it) and
+// --set intruders.K.KEY (K = the count appends one).
+void apply_intruder_override(Scene& scene, const std::string& key, const std::string& value,
+                             const std::string& origin) {
+  const bool shorthand = starts_with(key, "intruder.");
+  std::string rest = key.substr(shorthand ? 9 : 10);
+  std::size_t k = 0;
+  if (!shorthand) {
+    const std::size_t dot = rest.find('.');
+    const std::string index = rest.substr(0, dot);
+    const auto [end, ec] = std::from_chars(index.data(), index.data() + index.size(), k);
+    if (dot == std::string::npos || ec != std::errc() || end != index.data() + index.size())
+      throw SceneError(key, origin + ": expected intruders.K.KEY with K = 0, 1, ... (keys: " +
+                                item_keys(intruder_fields()) + ")");
+    rest = rest.substr(dot + 1);
+  }
+  if (shorthand && rest == "enabled") {
+    bool on = false;
+    const std::string problem = parse(Scalar{trim(value), true}, on);
+    if (!problem.empty())
+      throw SceneError(key, origin + ": " + problem + " (allowed: true or false)");
+    if (!on) {
+      scene.intruders.clear();
+    } else if (scene.intruders.empty()) {
+      scene.intruders.emplace_back();
+    }
+    return;
+  }
+  const ItemField<IntruderSpec>* field = find_item_field(intruder_fields(), rest);
+  if (field == nullptr)
+    throw SceneError(key, origin + ": unknown key (allowed: " + item_keys(intruder_fields()) +
+                              (shorthand ? ", enabled" : "") + ")");
+  if (shorthand && scene.intruders.empty())
+    throw SceneError(key, origin + ": the scene has no intruder: set intruder.enabled=true first");
+  if (k > scene.intruders.size())
+    throw SceneError(key, fmt::format("{}: the scene has {} intruders: K must be at most {}",
+                                      origin, scene.intruders.size(), scene.intruders.size()));
+  if (k == scene.intruders.size()) scene.intruders.emplace_back();
+  IntruderSpec& in = scene.intruders[k];
+  const std::string problem = field->set(in, trim(value), true);
+  if (!problem.empty())
+    throw SceneError(key, origin + ": " + one_line(problem) + " (allowed: " + field->allowed + ")");
+  auto fill = [](std::optional<ContactParams>& c, const ContactParams& from) {
+    if (!c) return;
+    if (std::isnan(c->mu)) c->mu = from.mu;
+    if (std::isnan(c->beta0)) c->beta0 = from.beta0;
+    if (std::isnan(c->e0)) c->e0 = from.e0;
+  };
+  fill(in.granule_contact, scene.intruder_granule);
+  fill(in.wall_contact, scene.intruder_wall);
+}
+
+}  // namespace
+
 void apply_override(Scene& scene, const std::string& dotted_key, const std::string& value) {
   const std::string key = trim(dotted_key);
   const std::string origin = "--set " + one_line(key);
+  if (starts_with(key, "intruder.") || starts_with(key, "intruders.")) {
+    apply_intruder_override(scene, key, value, origin);
+    return;
+  }
+  if (key == "vibration.protocol" || starts_with(key, "vibration.protocol.")) {
+    throw SceneError(key, origin + ": vibration.protocol is a list: write it in the scene file");
+  }
   if (is_section(key)) {
     throw SceneError(key, origin + ": is a section, not a value (allowed in " + key + ": " +
                               join(children(key)) + ")");
@@ -815,6 +1223,18 @@ void apply_overrides(Scene& scene, const std::vector<std::string>& assignments) 
 std::vector<std::string> scene_keys() {
   std::vector<std::string> keys;
   for (const Field& f : fields()) keys.push_back(f.key);
+  return keys;
+}
+
+std::vector<std::string> intruder_keys() {
+  std::vector<std::string> keys;
+  for (const auto& f : intruder_fields()) keys.push_back(f.key);
+  return keys;
+}
+
+std::vector<std::string> protocol_keys() {
+  std::vector<std::string> keys;
+  for (const auto& f : protocol_fields()) keys.push_back(f.key);
   return keys;
 }
 

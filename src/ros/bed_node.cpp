@@ -130,7 +130,7 @@ Scene load_node_scene(const NodeOptions& options) {
       scene = load_scene_file(fallback);
     } else {
       scene = Scene{};
-      scene.intruder.enabled = true;  // the main experiment inserts an intruder at t0
+      scene.intruders.assign(1, IntruderSpec{});  // the main experiment inserts one at t0
     }
   }
   // The preset first, so ~overrides can refine it (as --preset then --set on the command line).
@@ -683,7 +683,10 @@ RequestReply BedNode::apply(Request& request) {
         reply.message = "refused: the engine stopped after a collapse; call ~reset_simulation";
         break;
       }
-      const double height = request.c > 0.0 ? request.c : scene_.intruder.height_d0;
+      const double height =
+          request.c > 0.0
+              ? request.c
+              : (scene_.intruders.empty() ? IntruderSpec{} : scene_.intruders.front()).height_d0;
       const IntruderRequest r =
           engine_->request_intruder(request.a, request.b, height, engine_->time());
       reply.success = r.accepted;

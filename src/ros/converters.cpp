@@ -91,6 +91,7 @@ IntruderState to_message(const IntruderSample& s) {
   msg.header.stamp = to_ros_time(s.t_s);
   msg.present = s.present;
   msg.trial = s.trial;
+  msg.id = s.id;
   if (!s.present) return msg;
   msg.x_m = s.x_m;
   msg.x_unwrapped_m = s.x_unwrapped_m;
@@ -111,6 +112,7 @@ IntruderSample from_message(const IntruderState& m) {
   s.t_s = m.header.stamp.toSec();
   s.present = m.present;
   s.trial = m.trial;
+  s.id = m.id;
   s.x_m = m.x_m;
   s.x_unwrapped_m = m.x_unwrapped_m;
   s.y_m = m.y_m;

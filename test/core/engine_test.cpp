@@ -308,8 +308,6 @@ TEST(EngineIntruder, ReplacesOneGranuleAtRestAndNeverOverlaps) {
   ASSERT_TRUE(r.accepted) << r.message;
   EXPECT_TRUE(e.intruder_pending());
   EXPECT_FALSE(e.intruder_index().has_value());
-  // A second request while one is pending is refused.
-  EXPECT_FALSE(e.request_intruder(3, 1, 40, 0.4).accepted);
   while (!e.intruder_index() && e.time() < 1.0) ASSERT_TRUE(e.step());
   ASSERT_TRUE(e.intruder_index().has_value());
   EXPECT_FALSE(e.intruder_pending());
@@ -331,8 +329,6 @@ TEST(EngineIntruder, ReplacesOneGranuleAtRestAndNeverOverlaps) {
   for (const DiskState& d : e.snapshot()) intruders += d.intruder;
   EXPECT_EQ(intruders, 1);
   EXPECT_LE(check_geometry(e).max_overlap_m, 0.0) << "intruder created overlapping";
-  // Once present, no other intruder.
-  EXPECT_FALSE(e.request_intruder(3, 1, 40, e.time() + 0.1).accepted);
   // It falls freely at first, then lands in the bed; nothing ever overlaps it.
   e.advance_to(e.time() + 0.01);
   EXPECT_NEAR(e.disk(idx).velocity_mps.y(), -s.gravity_mps2 * 0.01, 1e-9);
@@ -355,9 +351,9 @@ TEST(EngineIntruder, ReplacesOneGranuleAtRestAndNeverOverlaps) {
 
 TEST(EngineIntruder, SceneIntruderIsScheduledAtConstruction) {
   Scene s;
-  s.intruder.enabled = true;
-  s.intruder.insert_time_s = 0.25;
-  s.intruder.diameter_ratio = 5;
+  s.intruders.assign(1, IntruderSpec{});
+  s.intruders.at(0).insert_time_s = 0.25;
+  s.intruders.at(0).diameter_ratio = 5;
   Engine e(s);
   EXPECT_TRUE(e.intruder_pending());
   e.advance_to(0.3);
@@ -404,7 +400,6 @@ TEST(EngineIntruder, RequestAgreesWithValidateIntruder) {
     for (double h : {40.0, d / 2 + 0.5}) {
       Engine e(s);
       IntruderSpec spec;
-      spec.enabled = true;
       spec.diameter_ratio = d;
       spec.height_d0 = h;
       bool valid = true;
@@ -607,7 +602,7 @@ TEST(EngineCollapse, BedRisesWithGamma) {
   for (const double gamma : {2.0, 3.6, 5.0}) {
     Scene s;
     s.gamma = gamma;
-    s.intruder.enabled = false;
+    s.intruders.clear();
     s.collapse = CollapseModel::TC;
     s.tc_s = 1e-5;
     s.v_crit_mps = 1e-6;

@@ -50,7 +50,7 @@ constexpr double kMaxEventsPerDiskPerMs = 200;
 Scene bed() {
   Scene s;
   s.name = "extreme";
-  s.intruder.enabled = false;
+  s.intruders.clear();
   s.collapse = CollapseModel::TC;
   s.tc_s = 1e-5;
   s.v_crit_mps = 1e-6;
@@ -112,7 +112,7 @@ double energy_scale_J(const Scene& s) {
   const double A = s.amplitude_m();
   const double v = A * 2.0 * kPi * s.frequency_hz;
   const double m = s.num_granules * s.granule_mass_kg *
-                   (s.intruder.enabled ? std::max(1.0, s.intruder.mass_ratio) : 1.0);
+                   (!s.intruders.empty() ? std::max(1.0, s.intruders.at(0).mass_ratio) : 1.0);
   return m * (s.gravity_mps2 * std::max(s.granule_diameter_m, A) + v * v + 1e-4);
 }
 
@@ -312,10 +312,10 @@ TEST(ExtremesVibration, ThousandPeriods) {
 
 Scene with_intruder(double diameter_ratio, double mass_ratio) {
   Scene s = bed();
-  s.intruder.enabled = true;
-  s.intruder.diameter_ratio = diameter_ratio;
-  s.intruder.mass_ratio = mass_ratio;
-  s.intruder.insert_time_s = 0.3;
+  s.intruders.assign(1, IntruderSpec{});
+  s.intruders.at(0).diameter_ratio = diameter_ratio;
+  s.intruders.at(0).mass_ratio = mass_ratio;
+  s.intruders.at(0).insert_time_s = 0.3;
   return s;
 }
 
@@ -349,7 +349,7 @@ TEST(ExtremesIntruder, TooWideIsRefused) {
     validate(s);
     FAIL() << "d_I = 29.5 d0 accepted in a periodic 30 d0 box";
   } catch (const SceneError& e) {
-    EXPECT_EQ(e.key(), "intruder.diameter_ratio") << e.what();
+    EXPECT_EQ(e.key(), "intruders.0.diameter_ratio") << e.what();
   }
   Scene no_intruder = bed();
   Engine e(no_intruder);
@@ -494,13 +494,15 @@ struct RandomScene {
     const double lattice_top = a_d0 + 1.0 + (rows - 1.0) * s.lattice_spacing_d0 + 0.5;
     if (intruder) {
       const double max_d = s.periodic_x ? s.width_d0 - 1.0 : s.width_d0 - 0.01;
-      s.intruder.enabled = true;
-      s.intruder.diameter_ratio = std::min(d_deci / 10.0, max_d);
-      s.intruder.mass_ratio = std::pow(10.0, m_log_deci / 10.0);
-      s.intruder.insert_time_s = 0.1;
-      s.intruder.height_d0 = lattice_top + 2.0 + 0.5 * s.intruder.diameter_ratio;
+      s.intruders.assign(1, IntruderSpec{});
+      s.intruders.at(0).diameter_ratio = std::min(d_deci / 10.0, max_d);
+      s.intruders.at(0).mass_ratio = std::pow(10.0, m_log_deci / 10.0);
+      s.intruders.at(0).insert_time_s = 0.1;
+      s.intruders.at(0).height_d0 = lattice_top + 2.0 + 0.5 * s.intruders.at(0).diameter_ratio;
     }
-    s.ceiling_d0 = std::max(200.0, lattice_top + 2.0 * (s.intruder.diameter_ratio + 10.0));
+    const double d_i =
+        s.intruders.empty() ? IntruderSpec{}.diameter_ratio : s.intruders[0].diameter_ratio;
+    s.ceiling_d0 = std::max(200.0, lattice_top + 2.0 * (d_i + 10.0));
     return s;
   }
   std::string text() const {
@@ -512,7 +514,8 @@ struct RandomScene {
        << (constant ? " (constant)" : "") << ", mu = " << s.granule_granule.mu << ", "
        << (collapse_tc ? "tc" : "vcrit") << (rebound ? ", v_rebound = 1e-2" : "");
     if (intruder)
-      os << ", intruder d = " << s.intruder.diameter_ratio << " m = " << s.intruder.mass_ratio;
+      os << ", intruder d = " << s.intruders.at(0).diameter_ratio
+         << " m = " << s.intruders.at(0).mass_ratio;
     return os.str();
   }
 };

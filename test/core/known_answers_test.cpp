@@ -175,7 +175,7 @@ Scene gas(double e) {
   s.collapse = CollapseModel::VCrit;
   s.v_crit_mps = 1e-6;
   s.v_rebound_mps = 0.0;
-  s.intruder.enabled = false;
+  s.intruders.clear();
   return s;
 }
 

@@ -38,7 +38,7 @@ constexpr double kOverlapD0 = 1e-9;  // allowed overlap and boundary penetration
 Scene bed() {
   Scene s;
   s.name = "never_stops";
-  s.intruder.enabled = false;
+  s.intruders.clear();
   return s;
 }
 
@@ -369,11 +369,11 @@ TEST(NeverStopsLimits, ValidatorWalksEveryCarriedLimit) {
        limits::kVReboundMps},
       {"numerics.max_events_per_disk_per_ms",
        [](Scene& s, double x) { s.max_events_per_disk_per_ms = x; }, limits::kWatchdogEventsPerMs},
-      {"intruder.mass_ratio",
+      {"intruders.0.mass_ratio",
        [](Scene& s, double x) {
-         s.intruder.enabled = true;
-         s.intruder.diameter_ratio = 3;
-         s.intruder.mass_ratio = x;
+         s.intruders.assign(1, IntruderSpec{});
+         s.intruders.at(0).diameter_ratio = 3;
+         s.intruders.at(0).mass_ratio = x;
        },
        limits::kIntruderMassRatio},
   };

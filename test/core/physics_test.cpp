@@ -34,7 +34,7 @@ Scene quiet_box(bool periodic) {
   s.v_crit_mps = 0.0;
   s.v_rebound_mps = 0.0;
   s.restitution = RestitutionModel::Constant;
-  s.intruder.enabled = false;
+  s.intruders.clear();
   return s;
 }
 
@@ -97,7 +97,7 @@ Scene paper_bed(std::uint64_t seed) {
   s.tc_s = 1e-5;
   s.v_crit_mps = 1e-6;
   s.v_rebound_mps = 1e-2;
-  s.intruder.enabled = false;
+  s.intruders.clear();
   s.seed = seed;
   return s;
 }

@@ -23,7 +23,7 @@ inline Scene bouncing_ball_scene(double e, double gamma, double f_hz) {
   s.gamma = gamma;
   s.periodic_x = true;
   s.num_granules = 1;
-  s.intruder.enabled = false;
+  s.intruders.clear();
   s.restitution = RestitutionModel::Constant;
   s.granule_wall = {0.0, -1.0, 1.0 - e};
   s.granule_granule = s.granule_wall;

@@ -74,7 +74,7 @@ TEST_F(EnsembleTest, RefusesTypesAndTimesThatCannotWorkBeforeAnyRun) {
   spec.diameters = {1, 100};  // 100 d0 in a 12 d0 box
   EXPECT_THROW(plan_trials(spec, ".txt"), SceneError);
   spec = small_spec();
-  spec.base.intruder.insert_time_s = 0.3;  // after the 0.25 s end
+  spec.base.intruders.at(0).insert_time_s = 0.3;  // after the 0.25 s end
   EXPECT_THROW(plan_trials(spec, ".txt"), std::invalid_argument);
 }
 

@@ -29,9 +29,9 @@ fs::path scratch(const std::string& name) {
 /// 600 samples (more than two 256-frame append blocks), one before the insertion.
 TrialRecord make_trial() {
   Scene scene;
-  scene.intruder.enabled = true;
-  scene.intruder.diameter_ratio = 7;
-  scene.intruder.mass_ratio = 2;
+  scene.intruders.assign(1, IntruderSpec{});
+  scene.intruders.at(0).diameter_ratio = 7;
+  scene.intruders.at(0).mass_ratio = 2;
   TrialRecord t;
   t.scene_file = "config/main_experiment.yaml";
   t.scene_yaml = scene_to_yaml(scene);

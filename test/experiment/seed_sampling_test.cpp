@@ -122,10 +122,9 @@ TEST(Sampling, MergedGridsKeepEveryInstantOnceAndMarkSnapshots) {
 
 /// The shared small ensemble's bed (test_util.hpp) with its intruder d = 3 d0, m = 2 m0.
 Scene small_intruder_scene() {
-  Scene s = test_support::small_spec().base;
-  s.intruder.enabled = true;
-  s.intruder.diameter_ratio = 3;
-  s.intruder.mass_ratio = 2;
+  Scene s = test_support::small_spec().base;  // its intruder template: height, t0
+  s.intruders.at(0).diameter_ratio = 3;
+  s.intruders.at(0).mass_ratio = 2;
   s.seed = 7;
   return s;
 }
@@ -136,7 +135,7 @@ TEST(Insertion, WaitsUntilTheIntruderIsIn) {
   Engine engine(scene);
   ASSERT_TRUE(insert_and_wait(engine, 0.5));
   ASSERT_TRUE(engine.intruder_index().has_value());
-  EXPECT_GE(engine.intruder_inserted_at_s(), scene.intruder.insert_time_s - 1e-12);
+  EXPECT_GE(engine.intruder_inserted_at_s(), scene.intruders.at(0).insert_time_s - 1e-12);
   EXPECT_LE(engine.intruder_inserted_at_s(), engine.time() + 1e-12);
   EXPECT_LE(engine.time(), 0.5);
   const DiskState d = engine.disk(*engine.intruder_index());

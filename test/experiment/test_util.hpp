@@ -93,8 +93,10 @@ inline EnsembleSpec small_spec() {
   s.width_d0 = 12;
   s.num_granules = 24;
   s.ceiling_d0 = 60;
-  s.intruder.height_d0 = 20;
-  s.intruder.insert_time_s = 0.05;
+  s.intruders.assign(1, IntruderSpec{});  // the template: each type sets d_I and m_I
+  s.intruders.at(0).diameter_ratio = 3;
+  s.intruders.at(0).height_d0 = 20;
+  s.intruders.at(0).insert_time_s = 0.05;
   s.intruder_rate_hz = 100;
   spec.scene_file = "small.yaml";
   spec.duration_s = 0.25;

@@ -76,7 +76,7 @@ TEST(Presets, OverridesAfterThePresetWin) {
 TEST(Presets, EveryPresetRunsTheFirstLanding) {
   for (const std::string& name : preset_names()) {
     Scene s;
-    s.intruder.enabled = false;
+    s.intruders.clear();
     apply_preset(s, name);
     Engine e(s);
     EXPECT_NO_THROW(e.advance_to(0.4)) << name;

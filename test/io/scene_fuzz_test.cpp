@@ -299,7 +299,7 @@ TEST(SceneProperty, RandomNumbersValidateOrNameTheKey) {
   Scene base = load_scene_file(std::string(VIBROBED_SOURCE_DIR) + "/config/main_experiment.yaml");
   std::vector<std::string> keys;
   for (const std::string& key : scene_keys()) {
-    if (key != "name" && key != "container.periodic_x" && key != "intruder.enabled" &&
+    if (key != "name" && key != "container.periodic_x" && 
         key != "contact.restitution" && key != "collapse.model") {
       keys.push_back(key);
     }

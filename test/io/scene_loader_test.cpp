@@ -53,11 +53,37 @@ void expect_same_scene(const Scene& a, const Scene& b) {
   EXPECT_EQ(a.v_crit_mps, b.v_crit_mps);
   EXPECT_EQ(a.tc_s, b.tc_s);
   EXPECT_EQ(a.v_rebound_mps, b.v_rebound_mps);
-  EXPECT_EQ(a.intruder.enabled, b.intruder.enabled);
-  EXPECT_EQ(a.intruder.insert_time_s, b.intruder.insert_time_s);
-  EXPECT_EQ(a.intruder.diameter_ratio, b.intruder.diameter_ratio);
-  EXPECT_EQ(a.intruder.mass_ratio, b.intruder.mass_ratio);
-  EXPECT_EQ(a.intruder.height_d0, b.intruder.height_d0);
+  EXPECT_EQ(a.horizontal_amplitude_m, b.horizontal_amplitude_m);
+  EXPECT_EQ(a.horizontal_frequency_hz, b.horizontal_frequency_hz);
+  EXPECT_EQ(a.horizontal_phase_rad, b.horizontal_phase_rad);
+  ASSERT_EQ(a.intruders.size(), b.intruders.size());
+  for (std::size_t k = 0; k < a.intruders.size(); ++k) {
+    const IntruderSpec &x = a.intruders[k], &y = b.intruders[k];
+    EXPECT_EQ(x.insert_time_s, y.insert_time_s);
+    EXPECT_EQ(x.diameter_ratio, y.diameter_ratio);
+    EXPECT_EQ(x.mass_ratio, y.mass_ratio);
+    EXPECT_EQ(x.height_d0, y.height_d0);
+    EXPECT_EQ(x.x_d0, y.x_d0);
+    EXPECT_EQ(x.replaces, y.replaces);
+    ASSERT_EQ(x.granule_contact.has_value(), y.granule_contact.has_value());
+    if (x.granule_contact) {
+      EXPECT_EQ(x.granule_contact->mu, y.granule_contact->mu);
+      EXPECT_EQ(x.granule_contact->beta0, y.granule_contact->beta0);
+      EXPECT_EQ(x.granule_contact->e0, y.granule_contact->e0);
+    }
+    EXPECT_EQ(x.wall_contact.has_value(), y.wall_contact.has_value());
+  }
+  ASSERT_EQ(a.protocol.size(), b.protocol.size());
+  for (std::size_t k = 0; k < a.protocol.size(); ++k) {
+    const ProtocolStep &x = a.protocol[k], &y = b.protocol[k];
+    EXPECT_EQ(x.at_s, y.at_s);
+    EXPECT_EQ(x.frequency_hz, y.frequency_hz);
+    EXPECT_EQ(x.gamma, y.gamma);
+    EXPECT_EQ(x.amplitude_m, y.amplitude_m);
+    EXPECT_EQ(x.ramp_s, y.ramp_s);
+    EXPECT_EQ(x.horizontal_amplitude_m, y.horizontal_amplitude_m);
+    EXPECT_EQ(x.horizontal_frequency_hz, y.horizontal_frequency_hz);
+  }
   EXPECT_EQ(a.duration_s, b.duration_s);
   EXPECT_EQ(a.floor_tolerance_m, b.floor_tolerance_m);
   EXPECT_EQ(a.max_events_per_disk_per_ms, b.max_events_per_disk_per_ms);
@@ -93,13 +119,13 @@ std::string validate_error(const Scene& scene) {
 TEST(SceneConfig, MainExperimentIsTheDefaultsWithTheIntruder) {
   const Scene scene = load_scene_file(kConfigDir + "main_experiment.yaml");
   Scene expected;
-  expected.intruder.enabled = true;
+  expected.intruders.assign(1, IntruderSpec{});
   expect_same_scene(scene, expected);
   EXPECT_NO_THROW(validate(scene));
-  EXPECT_EQ(scene.intruder.diameter_ratio, 15);
-  EXPECT_EQ(scene.intruder.mass_ratio, 1);
-  EXPECT_EQ(scene.intruder.insert_time_s, 0.6);
-  EXPECT_EQ(scene.intruder.height_d0, 40);
+  EXPECT_EQ(scene.intruders.at(0).diameter_ratio, 15);
+  EXPECT_EQ(scene.intruders.at(0).mass_ratio, 1);
+  EXPECT_EQ(scene.intruders.at(0).insert_time_s, 0.6);
+  EXPECT_EQ(scene.intruders.at(0).height_d0, 40);
   EXPECT_TRUE(scene.periodic_x);
 }
 
@@ -112,7 +138,7 @@ TEST(SceneConfig, WavelengthScene) {
   expected.num_granules = 600;
   expected.duration_s = 10;
   expect_same_scene(scene, expected);
-  EXPECT_FALSE(scene.intruder.enabled);
+  EXPECT_TRUE(scene.intruders.empty());
   EXPECT_NO_THROW(validate(scene));
 }
 
@@ -179,7 +205,25 @@ TEST(SceneRoundTrip, EveryFieldChanged) {
   s.collapse = CollapseModel::VCrit;
   s.v_crit_mps = 0;
   s.tc_s = 0;
-  s.intruder = {true, 0.25, 7.5, 2.5, 33.3};
+  s.horizontal_amplitude_m = 2e-3;
+  s.horizontal_frequency_hz = 7.5;
+  s.horizontal_phase_rad = -0.25;
+  IntruderSpec a{0.25, 7.5, 2.5, 33.3};
+  IntruderSpec b = a;
+  b.x_d0 = 4.25;
+  b.replaces = ReplaceRule::Random;
+  b.granule_contact = ContactParams{0.7, -0.5, 0.25};
+  b.wall_contact = ContactParams{0.1, 0.0, 1.0};
+  s.intruders = {a, b};
+  ProtocolStep p1;
+  p1.at_s = 0.5;
+  p1.frequency_hz = 12.5;
+  p1.ramp_s = 0.25;
+  ProtocolStep p2;
+  p2.at_s = 1.0;
+  p2.amplitude_m = 1e-4;
+  p2.horizontal_amplitude_m = 0.0;
+  s.protocol = {p1, p2};
   s.duration_s = 1e-3;
   s.floor_tolerance_m = 1e-6;
   s.max_events_per_disk_per_ms = 1e9;
@@ -218,7 +262,7 @@ TEST(SceneLoad, OverridesOnlyThePresentKeys) {
 TEST(SceneLoad, YamlSpellings) {
   EXPECT_FALSE(load_scene_string("container: {periodic_x: no}").periodic_x);
   EXPECT_FALSE(load_scene_string("container: {periodic_x: False}").periodic_x);
-  EXPECT_TRUE(load_scene_string("intruder: {enabled: yes}").intruder.enabled);
+  EXPECT_EQ(load_scene_string("intruder: {enabled: yes}").intruders.size(), 1u);
   EXPECT_EQ(load_scene_string("vibration: {gamma: !!float 3}").gamma, 3.0);
   EXPECT_EQ(load_scene_string("vibration: {gamma: .5}").gamma, 0.5);
   EXPECT_EQ(load_scene_string("vibration: {gamma: 5.}").gamma, 5.0);
@@ -382,7 +426,8 @@ const BadCase kBadCases[] = {
     {"run: {duration_s: 0}", "run.duration_s", {"> 0"}},
     {"numerics: {floor_tolerance_m: 1e-3}", "numerics.floor_tolerance_m", {"in (0, 1e-06]"}},
     {"numerics: {floor_tolerance_m: 0}", "numerics.floor_tolerance_m", {"in (0, 1e-06]"}},
-    {"numerics: {max_events_per_disk_per_ms: 0}", "numerics.max_events_per_disk_per_ms",
+    {"numerics: {max_events_per_disk_per_ms: 0}",
+     "numerics.max_events_per_disk_per_ms",
      {"in [1, 1e+09]"}},
     {"output: {intruder_rate_hz: 0}", "output.intruder_rate_hz", {"in (0, 1e+06]"}},
     {"output: {bed_state_rate_hz: -30}", "output.bed_state_rate_hz", {"in (0, 1e+06]"}},
@@ -624,7 +669,7 @@ TEST(SceneOverride, ApplyOverridesValidatesAtTheEnd) {
 
 TEST(SceneKeys, SchemaKeys) {
   const std::vector<std::string> keys = scene_keys();
-  EXPECT_EQ(keys.size(), 42u);
+  EXPECT_EQ(keys.size(), 40u);
   EXPECT_EQ(keys.front(), "name");
   EXPECT_EQ(keys.back(), "output.bed_state_rate_hz");
 }

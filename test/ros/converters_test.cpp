@@ -63,11 +63,11 @@ Scene small_scene() {
   Scene s;
   s.num_granules = 40;
   s.width_d0 = 20;
-  s.intruder.enabled = true;
-  s.intruder.insert_time_s = 0.05;
-  s.intruder.diameter_ratio = 5;
-  s.intruder.mass_ratio = 3;
-  s.intruder.height_d0 = 30;
+  s.intruders.assign(1, IntruderSpec{});
+  s.intruders.at(0).insert_time_s = 0.05;
+  s.intruders.at(0).diameter_ratio = 5;
+  s.intruders.at(0).mass_ratio = 3;
+  s.intruders.at(0).height_d0 = 30;
   return s;
 }
 

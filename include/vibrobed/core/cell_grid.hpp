@@ -1,8 +1,10 @@
 // The cell grid: square cells at least one granule diameter wide, so a granule's collision
-// partners are in its own and the 8 neighbouring cells. Disks wider than a cell (the
-// intruder) are not in the grid; the engine checks them against every disk. The bottom and
-// top rows extend to -inf / +inf, so a disk is always in some cell, whatever the amplitude.
-// Cells are intrusive doubly linked lists (head per cell, next/prev per disk): O(1) moves.
+// partners are in its own and the 8 neighbouring cells. The bottom and top rows extend to
+// -inf / +inf, so a disk is always in some cell, whatever the amplitude. Cells are intrusive
+// doubly linked lists (head per cell, next/prev per disk): O(1) moves.
+// Big disks (wider than a cell: intruders) are listed in every cell their bounding box
+// overlaps (a short list per cell), so a granule finds them in its 3 x 3 neighbourhood and a
+// big disk finds its partners in the cells around its box: no O(N) scan per event.
 #pragma once
 
 #include <cstdint>
@@ -14,10 +16,10 @@ class CellGrid {
  public:
   static constexpr std::int32_t kNone = -1;
 
-  /// width_m is split into floor(width_m / min_cell_m) columns; rows of the same size cover
-  /// [y_bottom_m, y_top_m].
+  /// [x_left_m, x_left_m + width_m] is split into floor(width_m / min_cell_m) columns; rows
+  /// of the same size cover [y_bottom_m, y_top_m].
   void reset(std::size_t num_disks, double width_m, double min_cell_m, double y_bottom_m,
-             double y_top_m, bool periodic_x);
+             double y_top_m, bool periodic_x, double x_left_m = 0.0);
 
   int cols() const { return cols_; }
   int rows() const { return rows_; }
@@ -30,7 +32,7 @@ class CellGrid {
   int cell(int col, int row) const { return row * cols_ + col; }
   int col(int cell) const { return cell % cols_; }
   int row(int cell) const { return cell / cols_; }
-  double col_left_m(int col) const { return col * cell_m_; }
+  double col_left_m(int col) const { return x_left_ + col * cell_m_; }
   double row_bottom_m(int row) const { return y_bottom_ + row * cell_m_; }
 
   void insert(std::int32_t disk, int cell);
@@ -43,11 +45,17 @@ class CellGrid {
   std::int32_t next(std::int32_t disk) const { return next_[disk]; }
   int cell_of(std::int32_t disk) const { return cell_of_[disk]; }
 
+  /// Big disks overlapping `cell` (unordered).
+  const std::vector<std::uint32_t>& big(int cell) const { return big_[cell]; }
+  void add_big(std::uint32_t disk, int cell) { big_[cell].push_back(disk); }
+  void remove_big(std::uint32_t disk, int cell);
+
  private:
   int cols_ = 0, rows_ = 0;
-  double cell_m_ = 0.0, y_bottom_ = 0.0, width_ = 0.0;
+  double cell_m_ = 0.0, y_bottom_ = 0.0, width_ = 0.0, x_left_ = 0.0;
   bool periodic_ = false;
   std::vector<std::int32_t> head_, next_, prev_, cell_of_;
+  std::vector<std::vector<std::uint32_t>> big_;
 };
 
 }  // namespace vibrobed

@@ -4,8 +4,10 @@
 // brought forward only when an event touches it (ballistic flight under gravity in between).
 // The calendar holds each disk's next event (pair, floor, ceiling, side wall, cell crossing);
 // an event whose partner has collided since it was predicted is stale (collision counters)
-// and only causes a re-prediction. Global events (vibration changes, intruder insertion) are
-// kept apart. See docs/design.md section 3 and docs/engine.md.
+// and only causes a re-prediction. Global events (vibration changes and protocol steps,
+// intruder insertion) are kept apart. Intruders are listed in every cell their box overlaps
+// (cell_grid.hpp). The intruder API is in engine_intruders.cpp, vibration changes and
+// protocols in engine_vibration.cpp. See docs/design.md section 3 and docs/engine.md.
 #pragma once
 
 #include <algorithm>
@@ -100,6 +102,7 @@ struct EventRecord {
   double gap_m = 0.0;
   Vec2 normal{0.0, 0.0};         ///< contact normal used (from i towards j / the boundary)
   double boundary_vy_mps = 0.0;  ///< boundary velocity (the floor's at a floor event)
+  double boundary_vx_mps = 0.0;  ///< boundary x velocity (horizontal shaking: floor and walls)
   ContactLaw law;                ///< the contact law applied (pair and boundary events)
   bool forced_elastic = false;   ///< TC model made it elastic
   CollisionOutcome outcome;      ///< what the collision law did (pair and boundary events)
@@ -121,10 +124,37 @@ struct VibrationChange {
   double applies_from_s = 0.0;  ///< simulated time from which it applies
 };
 
+/// What the container does at one instant (Engine::vibration()).
+struct VibrationState {
+  double frequency_hz = 0.0;  ///< f [Hz] (during a chirp: the instantaneous 1/(2 pi) dphi/dt)
+  double gamma = 0.0;         ///< Gamma = A (2 pi f)^2 / g [-]
+  double amplitude_m = 0.0;   ///< A [m]
+  double horizontal_amplitude_m = 0.0;   ///< A_x [m]
+  double horizontal_frequency_hz = 0.0;  ///< f_x [Hz]
+  bool ramping = false;                  ///< a protocol ramp is in progress on either axis
+  int protocol_step = -1;                ///< the protocol step last started; -1: none
+  std::size_t protocol_steps = 0;        ///< steps of the running protocol (0: none)
+  bool protocol_done = true;             ///< every step of the protocol has started and ended
+  /// Counts every change applied so far (a step, a ramp's start and end): the node
+  /// republishes ~vibration when it moves.
+  std::uint64_t changes = 0;
+};
+
 /// Outcome of an intruder request.
 struct IntruderRequest {
   bool accepted = false;
+  int id = -1;          ///< the intruder's id (accepted requests)
   std::string message;  ///< why refused, or what will happen
+};
+
+/// One intruder, pending or in the bed.
+struct IntruderInfo {
+  int id = -1;
+  IntruderSpec spec;
+  bool present = false;   ///< inserted (false: pending, waiting for its time or spot)
+  std::size_t index = 0;  ///< its disk index once present
+  double inserted_at_s = -1.0;
+  double scheduled_s = 0.0;  ///< pending: the time of the next insertion attempt
 };
 
 class Engine {
@@ -170,19 +200,48 @@ class Engine {
   VibrationChange request_vibration(double frequency_hz, double gamma, double amplitude_m);
   /// The same with both values explicit: f [Hz] and Gamma (0 allowed: a still floor).
   VibrationChange request_vibration_exact(double frequency_hz, double gamma);
-  std::optional<VibrationChange> pending_vibration() const { return pending_vibration_; }
+  /// The next vertical change not yet applied (a step, or the end of a ramp), if any.
+  std::optional<VibrationChange> pending_vibration() const;
 
-  /// Schedules an intruder at time at_s (>= time()): one granule (the highest one then) is
-  /// replaced by a disk of diameter_ratio d0 and mass_ratio m0, at rest, centre height_d0 d0
-  /// above the mean floor, horizontally centred; if the spot overlaps anything then, the
-  /// insertion waits (retrying every 1 ms) until it is free. Refused when the intruder
-  /// cannot fit the box or one is already present or pending.
+  /// Schedules an intruder at spec.insert_time_s (max with time()): one granule (chosen by
+  /// spec.replaces) is replaced by a disk of diameter_ratio d0 and mass_ratio m0, at rest,
+  /// centre height_d0 d0 above the mean floor at x_d0 d0 (container frame; default W/2). If
+  /// the spot overlaps anything then, the insertion waits (retrying every 1 ms) until it is
+  /// free. Refused (with the reason) when the intruder does not fit the box (the scene
+  /// validator's rules), when limits::kMaxIntruders are present or pending, or when no
+  /// granule is left to replace. The id is returned in the request.
+  IntruderRequest request_intruder(const IntruderSpec& spec);
+  /// The same with the scene's defaults for x, the replaced granule and the contacts.
   IntruderRequest request_intruder(double diameter_ratio, double mass_ratio, double height_d0,
                                    double at_s);
-  /// Index of the intruder once inserted.
-  std::optional<std::size_t> intruder_index() const { return intruder_; }
-  double intruder_inserted_at_s() const { return intruder_inserted_at_; }
-  bool intruder_pending() const { return pending_intruder_.has_value(); }
+  /// Removes intruder `id` now: a pending one is dropped; a present one becomes a granule
+  /// again (d0, m0, at the intruder's centre with its velocity and spin). Refused for an
+  /// unknown id.
+  IntruderRequest remove_intruder(int id);
+  /// Every intruder pending or present, by id.
+  const std::vector<IntruderInfo>& intruders() const { return intruders_; }
+  /// Disk index of the first present intruder (lowest id), if any.
+  std::optional<std::size_t> intruder_index() const;
+  double intruder_inserted_at_s() const;  ///< of that intruder; -1 when none
+  bool intruder_pending() const;          ///< some intruder waits for its time or spot
+
+  /// What the container does now (both axes, the protocol's progress).
+  VibrationState vibration() const;
+  const FloorMotion& horizontal() const { return shake_; }
+  double container_x(double t) const { return shake_.y(t); }  ///< x_c(t) [m]
+  double container_vx(double t) const { return shake_.vy(t); }
+  /// Runs `steps` (at_s from now, in order) through the same code as the scene's
+  /// vibration.protocol, replacing any protocol running. Each step's targets are resolved
+  /// against the previous step's and checked against the limits first: throws
+  /// std::invalid_argument naming the step, and nothing changes. An empty list stops.
+  void start_protocol(const std::vector<ProtocolStep>& steps);
+  /// Drops the protocol's remaining steps; a ramp in progress stops at the next instant its
+  /// axis passes the mean position, keeping the f and A reached (so nothing jumps).
+  void stop_protocol();
+  /// Requests a horizontal shaking change (A_x [m], f_x [Hz]; f_x <= 0 keeps it), applied at
+  /// the next instant x_c = 0 (at once while A_x = 0). Throws std::invalid_argument naming
+  /// the range (limits::kHorizontalAmplitudeM, kFrequencyHz, kMaxHorizontalAccelMps2).
+  void request_horizontal(double amplitude_m, double frequency_hz);
 
   /// Calls `observer` after every processed disk event (never for stale calendar entries).
   /// Costs one branch per event when unset. Pass {} to remove it.
@@ -210,8 +269,11 @@ class Engine {
     double last_collision = -kInf;
     std::int64_t image_x = 0;
     std::uint32_t counter = 0;
-    bool big = false;  // wider than a cell: not in the grid
+    bool big = false;  // wider than a cell: listed in the cells of its box (box_*)
     bool intruder = false;
+    std::int32_t intruder_id = -1;
+    std::uint16_t law_slot = 0;  // 0: granule laws; k: laws_[k] (an intruder's)
+    int box_c0 = 0, box_c1 = -1, box_r0 = 0, box_r1 = -1;  // big: registered cells (unwrapped)
     // next event
     double ev_time = kInf;
     EventType ev_type = EventType::None;
@@ -230,6 +292,15 @@ class Engine {
   void finish_setup();
   void setup_grid();
   void place_in_grid(std::uint32_t i);
+  void register_big(std::uint32_t i);
+  void unregister_big(std::uint32_t i);
+  void big_cells(const Disk& d, int c0, int c1, int r0, int r1, bool add, std::uint32_t i);
+  void predict_big_partners(std::uint32_t i, const Vec2& r, const Vec2& v, Disk& d);
+  void predict_box_crossings(const Vec2& r, const Vec2& v, Disk& d);
+  void move_box(std::uint32_t i, std::int8_t aux);
+  void predict_walls(std::uint32_t i, const Vec2& r, const Vec2& v, Disk& d);
+  double motion_valid_until() const;
+  void repredict_after(double t);
   void advance(std::uint32_t i);
   Vec2 position_at(const Disk& d, double t) const {
     const double dt = t - d.t_local;
@@ -244,16 +315,35 @@ class Engine {
   void process_disk_event(std::uint32_t i);
   bool process_disk_event_body(std::uint32_t i, EventRecord* rec);  // false: stale
   void collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec);
-  void collide_boundary(std::uint32_t i, const Vec2& normal, double boundary_vy,
+  void collide_boundary(std::uint32_t i, const Vec2& normal, const Vec2& boundary_v,
                         const ContactLaw& law, EventRecord* rec);
   void lift_off_floor(std::uint32_t i, double floor_vy);
   VibrationChange schedule_vibration(double frequency_hz, double amplitude_m);
-  void apply_vibration();
-  void try_insert_intruder();
+  void check_vibration_limits(double f, double a, const char* who) const;
+  void check_horizontal_limits(double a, double f, const char* who) const;
+  struct AxisChange {
+    double at_s = 0.0;
+    double omega_radps = 0.0;
+    double amplitude_m = 0.0;
+    double ramp_s = 0.0;  // > 0: start a ramp to these values
+    bool freeze = false;  // keep the values reached then (a stopped ramp)
+    bool ramp_end = false;
+  };
+  double schedule_axis(bool vertical, AxisChange change);
+  void apply_axis(bool vertical);
+  void after_motion_change(bool vertical);
+  const ContactLaw& granule_law_of(const Disk& a) const;
+  void apply_protocol_step();
+  double next_global_time() const;
+  void process_global_event(double t);
+  void try_insert_intruders();
+  bool insert_intruder(IntruderInfo& info);
+  std::uint32_t choose_victim(const IntruderInfo& info, const Vec2& spot) const;
+  void set_intruder_laws(std::uint32_t i, const IntruderSpec& spec);
   void count_event(EventType type);
   void watchdog(std::uint32_t i, std::int32_t j);
   [[noreturn]] void report_collapse(std::uint32_t i, std::uint64_t events) const;
-  const ContactLaw& pair_law(const Disk& a, const Disk& b) const;
+  const ContactLaw& pair_law(const Disk& a, const Disk& b);
   const ContactLaw& wall_law(const Disk& a) const;
   void update_boundary_rows();
 
@@ -272,14 +362,29 @@ class Engine {
   double floor_cache_t_ = std::numeric_limits<double>::quiet_NaN();  // floor state at this time
   double floor_cache_y_ = 0.0, floor_cache_vy_ = 0.0;
   ContactLaw law_gg_, law_gw_, law_ig_, law_iw_;
-
-  std::optional<VibrationChange> pending_vibration_;
-  struct PendingIntruder {
-    double diameter_ratio, mass_ratio, height_d0, at_s;
+  struct IntruderLaws {
+    ContactLaw granule, wall;
   };
-  std::optional<PendingIntruder> pending_intruder_;
-  std::optional<std::size_t> intruder_;
-  double intruder_inserted_at_ = -1.0;
+  std::vector<IntruderLaws> laws_;  // by Disk::law_slot (slot 0 unused: the granule laws)
+  ContactLaw law_scratch_;          // intruder-intruder: the mean of the two
+
+  FloorMotion shake_;  // the container's x_c(t)
+  // Changes of each axis not yet applied, in time order (at most a ramp's end and one step).
+  std::vector<AxisChange> floor_changes_, shake_changes_;
+  bool walls_move_ = false;     // side walls and horizontal shaking: walls by root finding
+  double grid_margin_m_ = 0.0;  // side walls: the grid covers [-margin, W + margin]
+  int wall_cols_ = 0;           // side walls: columns from each edge that can reach a wall
+  std::uint64_t vibration_changes_ = 0;
+  std::vector<ProtocolStep> protocol_;  // resolved targets (every value set)
+  std::size_t protocol_next_ = 0;
+  double protocol_start_s_ = 0.0;
+  int protocol_step_ = -1;
+
+  std::vector<IntruderInfo> intruders_;
+  int next_intruder_id_ = 0;
+  double next_intruder_try_s_ = kInf;       // earliest pending insertion time
+  std::vector<std::uint32_t> visit_stamp_;  // big disks seen by one prediction
+  std::uint32_t stamp_ = 0;
 
   RunStats stats_;
   std::function<void(const EventRecord&)> observer_;

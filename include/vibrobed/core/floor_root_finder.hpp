@@ -1,12 +1,15 @@
 // The floor root finder: the earliest contact of a falling disk with the vibrated floor.
 //
 // The gap h(t) = y(t) - r - y_f(t) is a parabola minus a sinusoid. Its second derivative is
-// bounded, |h''| <= M = g + A omega^2, so from any instant tau the lower bound
+// bounded, |h''| <= M = g + max |y_f''| (A omega^2 when steady; FloorMotion::max_accel() for a
+// ramp), so from any instant tau the lower bound
 //   h(tau + s) >= h(tau) + h'(tau) s - M s^2 / 2
 // stays positive for s < s* = (h' + sqrt(h'^2 + 2 M h)) / M. Stepping by s* therefore can never
 // jump over a root, however grazing ("conservative advancement"); near a transversal root the
 // steps converge quadratically. A contact is declared when h <= tolerance while closing
 // (h' < 0), or when resting (h' ~ 0) on a floor pushing up (h'' < 0).
+// The same search finds a moving side wall (horizontal shaking): the "height" is then x or
+// -x, gravity 0, and the wall position sign * x_c(t) + offset.
 #pragma once
 
 #include <limits>
@@ -35,6 +38,9 @@ struct FloorQuery {
   /// once per event for every disk it re-predicts); NaN: computed here.
   double floor_y_now_m = std::numeric_limits<double>::quiet_NaN();
   double floor_vy_now_mps = std::numeric_limits<double>::quiet_NaN();
+  /// The boundary is at motion_sign * floor.y(t) + motion_offset_m (1 and 0: the floor).
+  double motion_sign = 1.0;
+  double motion_offset_m = 0.0;
 };
 
 /// Earliest contact in [t_now, t_max]. Never later than the true first contact; never a

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "vibrobed/core/engine.hpp"
 #include "vibrobed/core/types.hpp"
@@ -17,6 +18,7 @@ struct IntruderSample {
   double t_s = 0.0;      ///< simulated time of the sample [s]
   bool present = false;  ///< false before the insertion (every other field then zero)
   std::uint32_t trial = 0;
+  std::int32_t id = -1;        ///< the intruder's id (Engine::intruders()); -1 when absent
   double x_m = 0.0;            ///< wrapped into [0, W)
   double x_unwrapped_m = 0.0;  ///< periodic images unwrapped: x + image_x W
   double y_m = 0.0;
@@ -35,7 +37,10 @@ IntruderSample intruder_sample(const std::optional<DiskState>& intruder, double 
                                bool periodic_x, double granule_diameter_m, double granule_mass_kg,
                                double t_s, double inserted_at_s);
 
-/// The engine's intruder at engine.time().
+/// The engine's first intruder (lowest id present) at engine.time().
 IntruderSample intruder_sample(const Engine& engine, std::uint32_t trial = 0);
+
+/// Every intruder present at engine.time(), by id.
+std::vector<IntruderSample> intruder_samples(const Engine& engine, std::uint32_t trial = 0);
 
 }  // namespace vibrobed

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <string>
 
@@ -29,6 +30,16 @@ struct Interval {
 inline constexpr Interval kFrequencyHz{1.0, 500.0};  ///< f [Hz]
 inline constexpr Interval kGamma{0.0, 20.0};         ///< Gamma [-]
 inline constexpr Interval kGravityMps2{0.0, 100.0};  ///< g [m/s^2]
+/// Horizontal shaking amplitude A_x [m] (0: off); f_x is in kFrequencyHz when A_x > 0.
+inline constexpr Interval kHorizontalAmplitudeM{0.0, 1.0};
+/// Horizontal acceleration A_x (2 pi f_x)^2 [m/s^2]: 20 g, the vertical Gamma's bound.
+inline constexpr double kMaxHorizontalAccelMps2 = 20.0 * 9.8;
+/// A protocol ramp [s] and a step's start time [s].
+inline constexpr Interval kRampS{0.0, 1e6};
+inline constexpr Interval kProtocolAtS{0.0, 1e9};
+inline constexpr std::size_t kMaxProtocolSteps = 10000;
+/// Intruders in one bed (scene list plus live insertions).
+inline constexpr std::size_t kMaxIntruders = 1000;
 
 // Contacts (Table I ranges and beyond).
 inline constexpr Interval kE0{0.0, 1.0};  ///< restitution slope e0 [-], both models

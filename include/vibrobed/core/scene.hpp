@@ -5,9 +5,11 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace vibrobed {
 
@@ -45,12 +47,40 @@ enum class CollapseModel {
           ///< less than tc_s ago
 };
 
+/// Which granule an intruder replaces when it is inserted.
+enum class ReplaceRule {
+  Highest,  ///< the highest granule then (in flight: the bed is least disturbed); the default
+  Nearest,  ///< the granule nearest to the insertion spot
+  Random    ///< a granule drawn with a generator seeded by initial.seed and the intruder's id
+};
+
+/// One intruder: a disk of diameter_ratio d0 and mass_ratio m0 that replaces one granule at
+/// insert_time_s, created at rest at (x_d0, height_d0) d0. YAML: one entry of `intruders:`,
+/// or the one-entry shorthand `intruder:`.
 struct IntruderSpec {
-  bool enabled = false;
   double insert_time_s = 0.6;  ///< t0: when one granule is replaced by the intruder [s]
   double diameter_ratio = 15;  ///< d_I / d0 [-]
   double mass_ratio = 1;       ///< m_I / m0 [-]
   double height_d0 = 40;       ///< centre height above the mean floor, in d0 [-]
+  std::optional<double> x_d0;  ///< centre x, in d0 [-]; unset: W/2
+  ReplaceRule replaces = ReplaceRule::Highest;
+  /// Its own contact parameters; unset: the scene's contact.intruder_granule / intruder_wall.
+  std::optional<ContactParams> granule_contact, wall_contact;
+};
+
+/// One step of a vibration protocol (YAML: an entry of `vibration.protocol`). Unset values
+/// keep what the floor does when the step starts. A step with ramp_s > 0 changes f (linear
+/// chirp, continuous phase) and the amplitude (smoothstep, so the floor's velocity never
+/// jumps) over ramp_s; a step without a ramp applies at the next instant the moving part is
+/// at its mean position, as live changes do (docs/engine.md "Vibration protocols").
+struct ProtocolStep {
+  double at_s = 0.0;                              ///< start, from the protocol's start [s]
+  std::optional<double> frequency_hz;             ///< target f [Hz]
+  std::optional<double> gamma;                    ///< target Gamma [-] (or amplitude_m, not both)
+  std::optional<double> amplitude_m;              ///< target A [m]
+  double ramp_s = 0.0;                            ///< ramp length [s]; 0: a step
+  std::optional<double> horizontal_amplitude_m;   ///< target A_x [m]
+  std::optional<double> horizontal_frequency_hz;  ///< target f_x [Hz]
 };
 
 struct Scene {
@@ -65,6 +95,13 @@ struct Scene {
   double frequency_hz = 10.0;  ///< f [Hz], in limits::kFrequencyHz
   double gamma = 3.6;          ///< Gamma [-], in limits::kGamma
   double gravity_mps2 = 9.8;   ///< g [m/s^2], in limits::kGravityMps2
+  // Horizontal shaking of the container: x_c(t) = A_x sin(2 pi f_x t + phi_x). With side
+  // walls they move with it; the floor's x velocity enters the friction law at floor contacts.
+  double horizontal_amplitude_m = 0.0;   ///< A_x [m], in limits::kHorizontalAmplitudeM; 0: off
+  double horizontal_frequency_hz = 0.0;  ///< f_x [Hz], in limits::kFrequencyHz when A_x > 0
+  double horizontal_phase_rad = 0.0;     ///< phi_x [rad]
+  /// Scripted vibration, run from t = 0 (steps in order of at_s).
+  std::vector<ProtocolStep> protocol;
 
   // Granules
   int num_granules = 180;              ///< N
@@ -81,7 +118,10 @@ struct Scene {
   // Collisions (Table I)
   ContactParams granule_granule{0.2, 0.0, 0.4};
   ContactParams granule_wall{0.2, 0.0, 0.2};  ///< granule with floor, ceiling, side walls
-  bool intruder_contacts_set = false;         ///< false: intruder uses the granule values
+  /// The intruders' defaults (an intruder may have its own, IntruderSpec::granule_contact).
+  /// false: intruders use the granule values. Intruder-intruder contacts use the mean of the
+  /// two intruders' intruder-granule parameters.
+  bool intruder_contacts_set = false;
   ContactParams intruder_granule{0.2, 0.0, 0.4};
   ContactParams intruder_wall{0.2, 0.0, 0.2};
   double v0_mps = 1.0;  ///< v0 of Eq. 5 [m/s]
@@ -98,8 +138,8 @@ struct Scene {
   /// the collision rate of a bed pressed into a crystal on the floor or resting on it.
   double v_rebound_mps = 1e-2;
 
-  // Intruder
-  IntruderSpec intruder;
+  // Intruders, inserted at their insert_time_s; ids 0, 1, ... in list order.
+  std::vector<IntruderSpec> intruders;
 
   // Run
   double duration_s = 2.0;  ///< default run length [s]
@@ -127,10 +167,20 @@ struct Scene {
 /// the one reported first.
 void validate(const Scene& scene);
 
-/// Checks that `intruder` (ratios, start height) fits the scene's box: d_I < W (periodic x:
-/// d_I <= W - d0), its bottom above the floor's highest position A and its top below the
-/// ceiling. validate() calls it when scene.intruder.enabled; the node calls it for
-/// ~insert_intruder. Throws SceneError naming the intruder.* key.
-void validate_intruder(const Scene& scene, const IntruderSpec& intruder);
+/// Checks that `intruder` (ratios, start position, contacts) fits the scene's box: d_I < W
+/// (periodic x: d_I <= W - d0), its bottom above the floor's highest position A, its top
+/// below the ceiling, between the side walls. validate() calls it for every scene.intruders
+/// entry (key prefix "intruders.K"); the engine calls it for every request (the node's
+/// ~insert_intruder). Throws SceneError naming the key under `prefix`.
+void validate_intruder(const Scene& scene, const IntruderSpec& intruder,
+                       const std::string& prefix = "intruder");
+
+/// The single-key ranges of validate_intruder (no fit rules): for a disabled `intruder:`.
+void validate_intruder_keys(const IntruderSpec& intruder, const std::string& prefix);
+
+/// Checks one protocol step against the scene (ranges of the targets, ramp length); throws
+/// SceneError naming the key under `prefix` ("vibration.protocol.2").
+void validate_protocol_step(const Scene& scene, const ProtocolStep& step,
+                            const std::string& prefix);
 
 }  // namespace vibrobed

@@ -23,6 +23,7 @@ struct DiskState {
   double inertia_kgm2 = 0.0;  ///< moment of inertia about the centre
   std::int64_t image_x = 0;   ///< periodic images crossed: unwrapped x = x + image_x * W
   bool intruder = false;
+  std::int32_t intruder_id = -1;  ///< the intruder's id (Engine::intruders()); -1: a granule
 };
 
 }  // namespace vibrobed

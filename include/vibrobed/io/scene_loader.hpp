@@ -16,8 +16,13 @@
 //     v0_mps: 1
 //     restitution: velocity_dependent   # or constant
 //   collapse: {model: tc, v_crit_mps: 1e-6, tc_s: 3e-6, v_rebound_mps: 1e-2}   # vcrit | tc
-//   intruder: {enabled: false, insert_time_s: 0.6, diameter_ratio: 15, mass_ratio: 1,
-//              height_d0: 40}
+//   intruders:                # a list; ids 0, 1, ... in this order
+//     - {insert_time_s: 0.6, diameter_ratio: 15, mass_ratio: 1, height_d0: 40, x_d0: 15,
+//        replaces: highest, contact: {granule: {mu: 0.2}, wall: {...}}}
+//   intruder: {enabled: true, ...}   # the one-entry shorthand (enabled defaults to true)
+//   vibration: {..., horizontal_amplitude_m: 0, horizontal_frequency_hz: 0,
+//               horizontal_phase_rad: 0,
+//               protocol: [{at_s: 1, frequency_hz: 20, gamma: 3, ramp_s: 2}, ...]}
 //   run: {duration_s: 2}
 //   numerics: {floor_tolerance_m: 1e-14, max_events_per_disk_per_ms: 20000}
 //   output: {intruder_rate_hz: 100, bed_state_rate_hz: 30}
@@ -50,6 +55,9 @@ std::string scene_to_yaml(const Scene& scene);
 /// apply_override(scene, "vibration.gamma", "4"). Checks the key and the value's type
 /// (and that numbers are finite), NOT the ranges and cross-key rules: call validate() after
 /// the last override. Throws SceneError for an unknown key or a value of the wrong type.
+/// `intruder.KEY` sets the first intruder's KEY (`intruder.enabled=true|false` adds or removes
+/// it); `intruders.K.KEY` sets entry K (K = the count appends one). The protocol is a list:
+/// not settable here.
 /// Setting a contact.intruder_* key sets intruder_contacts_set (the other intruder map
 /// starts from the granule values); while it is unset, contact.granule_* overrides are
 /// mirrored into the intruder maps, as the loader does.
@@ -59,7 +67,12 @@ void apply_override(Scene& scene, const std::string& dotted_key, const std::stri
 /// Throws SceneError naming the assignment.
 void apply_overrides(Scene& scene, const std::vector<std::string>& assignments);
 
-/// The dotted keys of the schema, in file order (for help texts and completion).
+/// The dotted keys of the schema, in file order (for help texts and completion); the lists'
+/// entries have their own keys (intruder_keys(), protocol_keys()).
 std::vector<std::string> scene_keys();
+/// Keys of one `intruders:` entry (also `--set intruder.KEY` and `--set intruders.K.KEY`).
+std::vector<std::string> intruder_keys();
+/// Keys of one `vibration.protocol:` step.
+std::vector<std::string> protocol_keys();
 
 }  // namespace vibrobed
