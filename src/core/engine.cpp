@@ -1068,7 +1068,8 @@ double Engine::energy_balance_error_J() const {
 }
 
 InvariantReport check_disk_geometry(const std::vector<DiskState>& s, double floor_y_m,
-                                    double ceiling_m, double width_m, bool periodic_x) {
+                                    double ceiling_m, double width_m, bool periodic_x,
+                                    double walls_x_m) {
   InvariantReport rep;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const Vec2& r = s[i].position_m;
@@ -1080,7 +1081,8 @@ InvariantReport check_disk_geometry(const std::vector<DiskState>& s, double floo
     rep.max_below_floor_m = std::max(rep.max_below_floor_m, floor_y_m - (r.y() - a));
     rep.max_above_ceiling_m = std::max(rep.max_above_ceiling_m, r.y() + a - ceiling_m);
     if (!periodic_x)
-      rep.max_outside_walls_m = std::max({rep.max_outside_walls_m, a - r.x(), r.x() + a - width_m});
+      rep.max_outside_walls_m = std::max(
+          {rep.max_outside_walls_m, a - (r.x() - walls_x_m), r.x() - walls_x_m + a - width_m});
     for (std::size_t j = i + 1; j < s.size(); ++j) {
       const double sigma = a + s[j].radius_m;
       for (double shift : {-width_m, 0.0, width_m}) {
@@ -1096,7 +1098,8 @@ InvariantReport check_disk_geometry(const std::vector<DiskState>& s, double floo
 
 InvariantReport Engine::check_invariants() const {
   InvariantReport rep =
-      check_disk_geometry(snapshot(), floor_.y(now_), ceiling_, width_, scene_.periodic_x);
+      check_disk_geometry(snapshot(), floor_.y(now_), ceiling_, width_, scene_.periodic_x,
+                          walls_move_ ? shake_.y(now_) : 0.0);
   rep.energy_balance_error_J = energy_balance_error_J();
   return rep;
 }

@@ -113,8 +113,10 @@ struct EventRecord {
 /// (periodic images included), disks below the floor at height floor_y_m or above the ceiling,
 /// beyond the side walls (periodic_x false), non-finite coordinates. energy_balance_error_J is
 /// left 0. O(N^2).
+/// `walls_x_m`: where the left side wall is (x_c(t) under horizontal shaking; 0 otherwise).
 InvariantReport check_disk_geometry(const std::vector<DiskState>& disks, double floor_y_m,
-                                    double ceiling_m, double width_m, bool periodic_x);
+                                    double ceiling_m, double width_m, bool periodic_x,
+                                    double walls_x_m = 0.0);
 
 /// A pending or applied vibration change.
 struct VibrationChange {
