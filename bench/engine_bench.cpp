@@ -48,13 +48,24 @@ void run(benchmark::State& state, Scene scene, double warmup_s, double slice_s) 
   state.counters["floor_per_sim_s"] = static_cast<double>(s.floor - b.floor) / sim;
   state.counters["wall_per_sim_s"] = static_cast<double>(s.wall - b.wall) / sim;
   state.counters["cell_per_sim_s"] = static_cast<double>(s.cell_crossing - b.cell_crossing) / sim;
-  state.counters["other_per_sim_s"] = static_cast<double>(s.other + s.ceiling - b.other - b.ceiling) / sim;
+  state.counters["other_per_sim_s"] =
+      static_cast<double>(s.other + s.ceiling - b.other - b.ceiling) / sim;
   state.counters["stale_per_sim_s"] = static_cast<double>(s.stale - b.stale) / sim;
 }
 
-void BM_MainScene(benchmark::State& state) { run(state, Scene{}, 0.7, 0.1); }
-void BM_MainSceneNoIntruder(benchmark::State& state) { run(state, bed(180, true), 0.3, 0.1); }
-void BM_WavelengthScene(benchmark::State& state) { run(state, bed(600, false), 0.3, 0.05); }
+// The main experiment with its intruder (d_I = 15 d0, inserted at 0.6 s). Before the
+// several-intruders change this ran Scene{}, whose intruder was disabled by default.
+void BM_MainScene(benchmark::State& state) {
+  Scene s;
+  s.intruders.assign(1, vibrobed::IntruderSpec{});
+  run(state, s, 0.7, 0.1);
+}
+void BM_MainSceneNoIntruder(benchmark::State& state) {
+  run(state, bed(180, true), 0.3, 0.1);
+}
+void BM_WavelengthScene(benchmark::State& state) {
+  run(state, bed(600, false), 0.3, 0.05);
+}
 // A bed at rest on a still floor (Gamma = 0) and on a floor below g (Gamma = 0.5): the cost
 // of staying at rest with the default collapse treatment (issue 9; docs/engine.md).
 Scene resting(double gamma) {
@@ -65,7 +76,9 @@ Scene resting(double gamma) {
 void BM_RestingBed(benchmark::State& state) {
   run(state, resting(static_cast<double>(state.range(0)) / 10.0), 0.3, 0.01);
 }
-void BM_WideBed(benchmark::State& state) { run(state, bed(static_cast<int>(state.range(0)), true), 0.3, 0.01); }
+void BM_WideBed(benchmark::State& state) {
+  run(state, bed(static_cast<int>(state.range(0)), true), 0.3, 0.01);
+}
 // The first landing of the initial lattice (t = 0.05-0.25 s), the costliest stretch.
 void BM_FirstLanding(benchmark::State& state) {
   for (auto _ : state) {
@@ -80,7 +93,9 @@ void BM_FirstLanding(benchmark::State& state) {
 void BM_Physics(benchmark::State& state) {
   Scene s = bed(180, true);
   switch (state.range(0)) {
-    case 0: state.SetLabel("all (friction+rotation, Eq. 5, periodic)"); break;
+    case 0:
+      state.SetLabel("all (friction+rotation, Eq. 5, periodic)");
+      break;
     case 1:  // frictionless: no tangential impulse, rotation not integrated
       state.SetLabel("frictionless (mu = 0, beta0 = -1)");
       s.granule_granule.mu = s.granule_wall.mu = 0.0;
@@ -106,11 +121,46 @@ void BM_Physics(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_Physics)->DenseRange(0, 4)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+// k intruders (d_I = 5 d0, m_I = 2 m0) spread over a W = 120 d0, N = 720 bed: each is
+// listed in the cells of its box, so an event costs the same whatever k (issue 12).
+void BM_Intruders(benchmark::State& state) {
+  Scene s = bed(720, true);
+  const int k = static_cast<int>(state.range(0));
+  for (int i = 0; i < k; ++i) {
+    vibrobed::IntruderSpec in;
+    in.diameter_ratio = 5;
+    in.mass_ratio = 2;
+    in.insert_time_s = 0.25;
+    in.height_d0 = 30;
+    in.x_d0 = (i + 0.5) * s.width_d0 / k;
+    s.intruders.push_back(in);
+  }
+  run(state, s, 0.7, 0.1);
+  state.counters["intruders"] = k;
+}
+BENCHMARK(BM_Intruders)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(4)
+    ->Arg(16)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
 BENCHMARK(BM_MainScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_MainSceneNoIntruder)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_WavelengthScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK(BM_WideBed)->Arg(2400)->Arg(9600)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
-BENCHMARK(BM_RestingBed)->Arg(0)->Arg(5)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_WideBed)
+    ->Arg(2400)
+    ->Arg(9600)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0)
+    ->UseRealTime();
+BENCHMARK(BM_RestingBed)
+    ->Arg(0)
+    ->Arg(5)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
 BENCHMARK(BM_FirstLanding)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 BENCHMARK_MAIN();
