@@ -7,6 +7,7 @@
 #include <chrono>
 
 #include "vibrobed/core/engine.hpp"
+#include "vibrobed/core/event_calendar.hpp"
 #include "vibrobed/io/scene_loader.hpp"
 
 namespace {
@@ -138,6 +139,40 @@ void BM_Intruders(benchmark::State& state) {
   run(state, s, 0.7, 0.1);
   state.counters["intruders"] = k;
 }
+// The calendar alone, with the engine's pattern: take the top, reschedule it a little later,
+// and reschedule two neighbours (a pair event's partner and a stale entry); N disks.
+template <unsigned A>
+void BM_Calendar(benchmark::State& state) {
+  const auto n = static_cast<std::uint32_t>(state.range(0));
+  vibrobed::BasicEventCalendar<A> cal;
+  cal.reset(n);
+  std::uint64_t x = 88172645463325252ull;
+  auto next = [&x] {  // xorshift64: cheap and deterministic
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return x;
+  };
+  auto later = [&](double now) { return now + 1e-6 * static_cast<double>(next() % 10000 + 1); };
+  for (std::uint32_t i = 0; i < n; ++i) cal.update(i, later(0.0));
+  std::uint64_t updates = 0;
+  for (auto _ : state) {
+    for (int k = 0; k < 1000; ++k) {
+      const std::uint32_t top = cal.top();
+      const double now = cal.top_time();
+      cal.update(top, later(now));
+      cal.update(static_cast<std::uint32_t>(next() % n), later(now));
+      cal.update(static_cast<std::uint32_t>(next() % n), later(now));
+      updates += 3;
+    }
+  }
+  state.counters["ns_per_update"] = benchmark::Counter(
+      static_cast<double>(updates), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK_TEMPLATE(BM_Calendar, 2)->Arg(180)->Arg(2400)->Arg(100000);
+BENCHMARK_TEMPLATE(BM_Calendar, 4)->Arg(180)->Arg(2400)->Arg(100000);
+BENCHMARK_TEMPLATE(BM_Calendar, 8)->Arg(180)->Arg(2400)->Arg(100000);
+
 BENCHMARK(BM_Intruders)
     ->Arg(0)
     ->Arg(1)

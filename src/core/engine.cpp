@@ -534,7 +534,8 @@ void Engine::predict(std::uint32_t i) {
   int row = 0;
 
   if (!d.big) {
-    if (!big_disks_.empty() && ++stamp_ == 0) {  // wrapped: clear the stamps
+    const bool any_big = !big_disks_.empty();  // hoisted: consider_pair writes through d
+    if (any_big && ++stamp_ == 0) {            // wrapped: clear the stamps
       std::fill(visit_stamp_.begin(), visit_stamp_.end(), 0);
       stamp_ = 1;
     }
@@ -562,7 +563,7 @@ void Engine::predict(std::uint32_t i) {
           if (static_cast<std::uint32_t>(j) != i)
             consider_pair(i, static_cast<std::uint32_t>(j), r, v, shift, d);
         }
-        if (big_disks_.empty()) continue;
+        if (!any_big) continue;
         for (std::uint32_t j : grid_.big(cell)) {
           if (visit_stamp_[j] == stamp_) continue;  // seen in another cell of its box
           visit_stamp_[j] = stamp_;
@@ -642,8 +643,7 @@ void Engine::predict(std::uint32_t i) {
     FloorQuery q{now_, r.y(), v.y(), d.radius, g_, t_max, scene_.floor_tolerance_m};
     if (floor_cache_t_ != now_) {  // one sin/cos per event, shared by the disks it re-predicts
       floor_cache_t_ = now_;
-      floor_cache_y_ = floor_.y(now_);
-      floor_cache_vy_ = floor_.vy(now_);
+      floor_.position_velocity(now_, floor_cache_y_, floor_cache_vy_);
     }
     q.floor_y_now_m = floor_cache_y_;
     q.floor_vy_now_mps = floor_cache_vy_;
@@ -708,13 +708,13 @@ void Engine::predict_walls(std::uint32_t i, const Vec2& r, const Vec2& v, Disk& 
 
 // Floor and wall searches must not reach past a change of either axis' motion or a protocol
 // step: their curvature bounds hold only within one segment.
-double Engine::motion_valid_until() const {
+void Engine::update_motion_until() {
   double t = kInf;
   if (!floor_changes_.empty()) t = std::min(t, floor_changes_.front().at_s);
   if (!shake_changes_.empty()) t = std::min(t, shake_changes_.front().at_s);
   if (protocol_next_ < protocol_.size())
     t = std::min(t, protocol_start_s_ + protocol_[protocol_next_].at_s);
-  return t;
+  motion_until_ = t;
 }
 
 void Engine::repredict_after(double t) {
@@ -957,7 +957,8 @@ bool Engine::process_disk_event_body(std::uint32_t i, EventRecord* rec) {
       if (d.ev_repair) ++stats_.below_floor_repairs;
       count_event(EventType::Floor);
       const double vf = floor_.vy(now_);
-      collide_boundary(i, Vec2(0.0, -1.0), Vec2(shake_.vy(now_), vf), wall_law(d), rec);
+      const double vx = shake_.still() ? 0.0 : shake_.vy(now_);
+      collide_boundary(i, Vec2(0.0, -1.0), Vec2(vx, vf), wall_law(d), rec);
       lift_off_floor(i, vf);
       predict(i);
       break;
@@ -1097,9 +1098,8 @@ InvariantReport check_disk_geometry(const std::vector<DiskState>& s, double floo
 }
 
 InvariantReport Engine::check_invariants() const {
-  InvariantReport rep =
-      check_disk_geometry(snapshot(), floor_.y(now_), ceiling_, width_, scene_.periodic_x,
-                          walls_move_ ? shake_.y(now_) : 0.0);
+  InvariantReport rep = check_disk_geometry(snapshot(), floor_.y(now_), ceiling_, width_,
+                                            scene_.periodic_x, walls_move_ ? shake_.y(now_) : 0.0);
   rep.energy_balance_error_J = energy_balance_error_J();
   return rep;
 }

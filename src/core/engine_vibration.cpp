@@ -188,6 +188,7 @@ double Engine::schedule_axis(bool vertical, AxisChange change) {
     change.at_s = t;
   }
   list.push_back(change);
+  update_motion_until();
   repredict_after(change.at_s);
   return change.at_s;
 }
@@ -228,6 +229,7 @@ void Engine::apply_axis(bool vertical) {
   }
   m = next;
   ++vibration_changes_;
+  update_motion_until();
   after_motion_change(vertical);
 }
 
@@ -311,11 +313,13 @@ void Engine::start_protocol(const std::vector<ProtocolStep>& steps) {
   protocol_next_ = 0;
   protocol_step_ = -1;
   protocol_start_s_ = now_;
+  update_motion_until();
   if (!protocol_.empty()) repredict_after(protocol_start_s_ + protocol_.front().at_s);
 }
 
 void Engine::stop_protocol() {
   protocol_next_ = protocol_.size();
+  update_motion_until();
   for (bool vertical : {true, false}) {
     FloorMotion& m = vertical ? floor_ : shake_;
     if (!m.ramping()) continue;
@@ -328,6 +332,7 @@ void Engine::stop_protocol() {
 void Engine::apply_protocol_step() {
   const std::size_t k = protocol_next_++;
   protocol_step_ = static_cast<int>(k);
+  update_motion_until();
   const ProtocolStep& st = protocol_[k];
   AxisChange v;
   v.omega_radps = 2.0 * kPi * *st.frequency_hz;

@@ -29,8 +29,12 @@ FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floo
     out.iterations = it + 1;
     const double t = q.t_now_s + tau;
     const bool first = it == 0 && !std::isnan(q.floor_y_now_m);
-    const double yf = first ? q.floor_y_now_m : sign * floor.y(t) + offset;
-    const double vf = first ? q.floor_vy_now_mps : sign * floor.vy(t);
+    double yf = q.floor_y_now_m, vf = q.floor_vy_now_mps;
+    if (!first) {
+      floor.position_velocity(t, yf, vf);
+      yf = sign * yf + offset;
+      vf *= sign;
+    }
     const double h = q.y_m + q.vy_mps * tau - 0.5 * g * tau * tau - q.radius_m - yf;
     const double hd = q.vy_mps - g * tau - vf;
     if (h <= q.tolerance_m) {

@@ -129,5 +129,33 @@ TEST(EventCalendar, ProcessingOrderIsTheSortedOrder) {
   EXPECT_EQ(failures, 0);
 }
 
+// Every arity pops the same sequence (the order is the total order (time, disk)), so the
+// arity is a speed knob only: the engine's trajectories do not depend on it.
+template <unsigned A>
+std::vector<std::pair<double, std::uint32_t>> pops(std::uint64_t seed) {
+  Rng rng(seed);
+  const std::size_t n = 500;
+  BasicEventCalendar<A> cal;
+  cal.reset(n);
+  for (std::uint32_t i = 0; i < n; ++i) cal.update(i, random_time(rng, 0.0));
+  std::vector<std::pair<double, std::uint32_t>> out;
+  for (int k = 0; k < 100000; ++k) {
+    const std::uint32_t top = cal.top();
+    const double now = cal.top_time();
+    out.emplace_back(now, top);
+    cal.update(top, random_time(rng, now));
+    const auto other = static_cast<std::uint32_t>(rng.integer(0, static_cast<int>(n) - 1));
+    cal.update(other, random_time(rng, now));
+  }
+  return out;
+}
+
+TEST(EventCalendar, EveryArityPopsTheSameSequence) {
+  const auto binary = pops<2>(7);
+  EXPECT_EQ(pops<3>(7), binary);
+  EXPECT_EQ(pops<4>(7), binary);
+  EXPECT_EQ(pops<8>(7), binary);
+}
+
 }  // namespace
 }  // namespace vibrobed

@@ -301,7 +301,8 @@ class Engine {
   void predict_box_crossings(const Vec2& r, const Vec2& v, Disk& d);
   void move_box(std::uint32_t i, std::int8_t aux);
   void predict_walls(std::uint32_t i, const Vec2& r, const Vec2& v, Disk& d);
-  double motion_valid_until() const;
+  double motion_valid_until() const { return motion_until_; }
+  void update_motion_until();  // after every change of the axis lists or the protocol
   void repredict_after(double t);
   void advance(std::uint32_t i);
   Vec2 position_at(const Disk& d, double t) const {
@@ -373,6 +374,7 @@ class Engine {
   FloorMotion shake_;  // the container's x_c(t)
   // Changes of each axis not yet applied, in time order (at most a ramp's end and one step).
   std::vector<AxisChange> floor_changes_, shake_changes_;
+  double motion_until_ = kInf;  // the earliest of their first entries and the next step
   bool walls_move_ = false;     // side walls and horizontal shaking: walls by root finding
   double grid_margin_m_ = 0.0;  // side walls: the grid covers [-margin, W + margin]
   int wall_cols_ = 0;           // side walls: columns from each edge that can reach a wall

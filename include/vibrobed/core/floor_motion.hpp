@@ -49,12 +49,36 @@ struct FloorMotion {
     return delta_amplitude_m * (6.0 - 12.0 * s) / (ramp_s * ramp_s);
   }
 
-  double y(double t) const { return -amplitude(t) * std::cos(phase(t)); }
+  /// u(t) and u'(t) together (one sincos on a steady segment: the root finder's inner loop).
+  void position_velocity(double t, double& u, double& v) const {
+    if (!ramping()) {
+      const double p = phase0_rad + omega_radps * (t - t0_s);
+      const double c = std::cos(p), s = std::sin(p);
+      u = -amplitude_m * c;
+      v = amplitude_m * omega_radps * s;
+      return;
+    }
+    u = y(t);
+    v = vy(t);
+  }
+  /// Never moves (A = 0 throughout): callers skip its trigonometry.
+  bool still() const { return amplitude_m == 0.0 && delta_amplitude_m == 0.0; }
+
+  // Steady segments take the short forms (one trigonometric call each, as before ramps).
+  double y(double t) const {
+    if (!ramping()) return -amplitude_m * std::cos(phase0_rad + omega_radps * (t - t0_s));
+    return -amplitude(t) * std::cos(phase(t));
+  }
   double vy(double t) const {
+    if (!ramping())
+      return amplitude_m * omega_radps * std::sin(phase0_rad + omega_radps * (t - t0_s));
     const double p = phase(t);
     return -amplitude_rate(t) * std::cos(p) + amplitude(t) * omega(t) * std::sin(p);
   }
   double ay(double t) const {
+    if (!ramping())
+      return amplitude_m * omega_radps * omega_radps *
+             std::cos(phase0_rad + omega_radps * (t - t0_s));
     const double p = phase(t), w = omega(t), a = amplitude(t);
     const double c = std::cos(p), s = std::sin(p);
     return -amplitude_accel(t) * c + 2.0 * amplitude_rate(t) * w * s + a * alpha_radps2 * s +
@@ -63,6 +87,7 @@ struct FloorMotion {
 
   /// Largest amplitude over the segment (S is monotone: A stays between its end values).
   double max_amplitude() const {
+    if (!ramping()) return amplitude_m;
     return std::max(std::abs(amplitude_m), std::abs(amplitude_m + delta_amplitude_m));
   }
   double max_omega() const {
@@ -71,16 +96,16 @@ struct FloorMotion {
   /// Bound on |u''| over the segment: steady A omega^2 (= Gamma g); during a ramp
   /// |A''| + 2 |A'| w + A |alpha| + A w^2 with |S'| <= 3/2, |S''| <= 6 (docs/engine.md).
   double max_accel() const {
+    if (!ramping()) return amplitude_m * omega_radps * omega_radps;
     const double a = max_amplitude(), w = max_omega();
-    if (!ramping()) return a * w * w;
     const double da = std::abs(delta_amplitude_m), t = ramp_s;
     return 6.0 * da / (t * t) + 2.0 * 1.5 * da / t * w + a * std::abs(alpha_radps2) + a * w * w;
   }
   /// Bound on |u'''|: steady A omega^3; during a ramp |A'''| + 3 |A''| w + 3 |A'| |alpha| +
   /// 3 |A'| w^2 + 3 A w |alpha| + A w^3 with |S'''| = 12.
   double max_jerk() const {
+    if (!ramping()) return amplitude_m * omega_radps * omega_radps * omega_radps;
     const double a = max_amplitude(), w = max_omega();
-    if (!ramping()) return a * w * w * w;
     const double da = std::abs(delta_amplitude_m), t = ramp_s, al = std::abs(alpha_radps2);
     const double a1 = 1.5 * da / t, a2 = 6.0 * da / (t * t), a3 = 12.0 * da / (t * t * t);
     return a3 + 3.0 * a2 * w + 3.0 * a1 * al + 3.0 * a1 * w * w + 3.0 * a * w * al + a * w * w * w;
