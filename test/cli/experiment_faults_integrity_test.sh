@@ -25,10 +25,13 @@ if [ "$rc" = 0 ]; then
   echo "experiment_faults_integrity_test: note: the run finished before SIGINT; interrupt not exercised"
 else
   [ "$rc" = 130 ] || fail "interrupted run exited $rc, expected 130: $(tail -2 "$SCRATCH/int.err")"
-  # The handler's own line always comes; the closing "interrupted by signal 2 after ..." line
-  # was missing once in 4 suite runs (exit status still 130; under investigation, see the notes).
-  grep -q "vibrobed: stopping: trials in progress leave no file" "$SCRATCH/int.err" ||
+  # The handler's line, then the closing line. timeout(1) sends SIGINT twice (to the child,
+  # then to its process group); the copy once made the handler _exit at once without the
+  # closing line (interrupt.cpp now takes a copy within 0.5 s for the same request).
+  grep -q "vibrobed: stopping: files in progress are not kept" "$SCRATCH/int.err" ||
     fail "no interrupt line: $(tail -2 "$SCRATCH/int.err")"
+  grep -q "^vibrobed: interrupted by signal 2 after [0-9]* new trial(s); [0-9]* finished trial(s) are in the manifest" \
+    "$SCRATCH/int.err" || fail "no closing line: $(tail -2 "$SCRATCH/int.err")"
 fi
 [ -z "$(find "$SCRATCH/int" -name '*.tmp')" ] || fail "temporary files left: $(find "$SCRATCH/int" -name '*.tmp')"
 n_before=$(find "$SCRATCH/int/bags" -name '*.bag' | wc -l)
