@@ -12,7 +12,9 @@
 #include "commands.hpp"
 #include "option_checks.hpp"
 #include "vibrobed/analysis/csv.hpp"
+#include "vibrobed/experiment/interrupt.hpp"
 #include "vibrobed/experiment/run_summary.hpp"
+#include "vibrobed/experiment/trajectory.hpp"
 #include "vibrobed/io/presets.hpp"
 #include "vibrobed/io/scene_loader.hpp"
 
@@ -100,14 +102,17 @@ void register_run(CLI::App& app) {
     if (opt->trajectory_csv.empty()) {
       s = run_scene(scene, duration);
     } else {
-      std::vector<analysis::TrajectoryFrame> frames;
-      double inserted = std::nan("");
-      s = run_with_trajectory(scene, duration, opt->snapshot_every, frames, inserted);
-      analysis::write_csv_file(opt->trajectory_csv, [&](std::ostream& os) {
-        analysis::write_trajectory_csv(os, frames, scene.width_m(), scene.granule_diameter_m,
-                                       inserted);
+      // Streamed to FILE.tmp while the run goes, renamed to FILE at the end; a fault or a
+      // signal (SIGINT, SIGTERM: stopped at the next frame) leaves no file under FILE.
+      const InterruptGuard interrupt_guard;
+      TrajectoryCsvStream csv(opt->trajectory_csv, scene.width_m(), scene.granule_diameter_m);
+      s = run_with_trajectory_stream(scene, duration, opt->snapshot_every, csv, [&](std::size_t) {
+        if (const int sig = interrupt_signal())
+          throw Interrupted(sig, fmt::format("interrupted by signal {}; no trajectory file written "
+                                             "(nothing left at {})",
+                                             sig, opt->trajectory_csv));
       });
-      fmt::print(stderr, "run: wrote {} frames to {}\n", frames.size(), opt->trajectory_csv);
+      fmt::print(stderr, "run: wrote {} frames to {}\n", csv.frames(), opt->trajectory_csv);
     }
     fmt::print("{}\n", opt->json ? to_json(s) : to_text(s));
     if (!s.completed) throw CLI::RuntimeError(2);

@@ -11,8 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "vibrobed/analysis/csv.hpp"
 #include "vibrobed/core/engine.hpp"
 #include "vibrobed/core/intruder_sample.hpp"
+#include "vibrobed/experiment/run_summary.hpp"
 
 namespace vibrobed::experiment {
 
@@ -72,5 +74,65 @@ const StorageBackend& backend(const std::string& name);
 const StorageBackend* backend_for_file(const std::filesystem::path& path);
 /// Names of the registered backends, sorted ("bag, h5md").
 std::vector<std::string> backend_names();
+
+/// `vibrobed run --trajectory-csv`: the trajectory CSV (analysis::write_trajectory_csv's
+/// format, byte for byte) written while the run goes, atomically. Frames go to `<path>.tmp`
+/// as they come, one write(2) each, so memory does not grow with the run; commit() fsyncs and
+/// renames it to `path`. Destroyed without commit() (an exception, a signal stop) it removes
+/// its temporary files: no partial file is ever left under `path`.
+/// The header names the insertion time, known only once the intruder is in: until then
+/// (set_insertion_time() or commit()) frames wait in memory, at most `max_pending_bytes`;
+/// beyond that in a second temporary file, `<path>.body.tmp`, copied in after the header.
+/// Write errors (full disk, read-only or vanished folder) throw IoFault naming the file.
+class TrajectoryCsvStream {
+ public:
+  static constexpr std::size_t kDefaultMaxPendingBytes = std::size_t{1} << 20;
+
+  TrajectoryCsvStream(std::filesystem::path path, double container_width_m,
+                      double granule_diameter_m,
+                      std::size_t max_pending_bytes = kDefaultMaxPendingBytes);
+  ~TrajectoryCsvStream();
+  TrajectoryCsvStream(const TrajectoryCsvStream&) = delete;
+  TrajectoryCsvStream& operator=(const TrajectoryCsvStream&) = delete;
+
+  /// Writes the header (metadata insertion_time_s unless NaN) and whatever waited; once only.
+  void set_insertion_time(double insertion_time_s);
+  bool header_written() const { return header_written_; }
+  /// Appends one frame: to the temporary file once the header is out, else to the waiting
+  /// frames.
+  void write(const analysis::TrajectoryFrame& frame);
+  /// Writes the header if not yet (with this insertion time), fsyncs, renames to path().
+  void commit(double insertion_time_s);
+
+  const std::filesystem::path& path() const { return path_; }
+  const std::filesystem::path& temp_path() const { return tmp_; }
+  std::size_t frames() const { return frames_; }
+  /// Bytes of frames held in memory now (at most max_pending_bytes).
+  std::size_t pending_bytes() const { return pending_.size(); }
+  /// Bytes written to the temporary files so far.
+  std::size_t bytes_written() const { return written_; }
+
+ private:
+  void append(int fd, const std::filesystem::path& file, const std::string& bytes);
+  void discard() noexcept;
+
+  std::filesystem::path path_, tmp_, spill_tmp_;
+  double width_m_, d0_m_;
+  std::size_t max_pending_;
+  std::string header_nan_;  ///< the header without insertion time: stripped from each frame
+  std::vector<analysis::TrajectoryFrame> one_;
+  std::string pending_;
+  int fd_ = -1, spill_fd_ = -1;
+  bool header_written_ = false, committed_ = false;
+  std::size_t frames_ = 0, written_ = 0;
+};
+
+/// Runs the scene like run_with_trajectory() (the same frames at the same instants) and hands
+/// each frame to `out` as it is made, then commits `out`. `after_frame(k)` (if set) runs after
+/// frame k went to `out`; an exception from it (e.g. Interrupted) ends the run with `out`
+/// uncommitted. A watchdog stop still commits the frames so far (summary.completed = false).
+RunSummary run_with_trajectory_stream(const Scene& scene, double duration_s,
+                                      double snapshot_every_s, TrajectoryCsvStream& out,
+                                      const std::function<void(std::size_t)>& after_frame = {});
 
 }  // namespace vibrobed::experiment
