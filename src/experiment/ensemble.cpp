@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 #include <optional>
 #include <stdexcept>
@@ -182,9 +183,15 @@ bool EnsembleRunner::is_done(const TrialSpec& trial) const {
 void EnsembleRunner::finished(const TrialSpec& trial) {
   const fs::path file = options_.out / trial.file;
   ManifestTrial entry;
-  entry.sha256 = sha256_file(file);  // of the bytes on disk, after the atomic rename
+  try {
+    entry.sha256 = sha256_file(file);  // of the bytes on disk, after the atomic rename
+    entry.bytes = fs::file_size(file);
+  } catch (const std::exception& e) {
+    // The file was just written: when it cannot be read back, its folder has gone (an I/O
+    // fault that stops the run, not a failure of this trial).
+    throw IoFault(e.what());
+  }
   entry.seed = trial.seed;
-  entry.bytes = fs::file_size(file);
   std::lock_guard<std::mutex> lock(manifest_mutex_);
   manifest_.trials[trial.file.generic_string()] = entry;
   if (!options_.team.coordinator)
@@ -273,7 +280,8 @@ EnsembleSummary EnsembleRunner::run() {
                sum.unverified);
   if (team.coordinator) failure_log_.open(sum.failure_log, std::ios::trunc);  // this run's
   if (team.coordinator && !failure_log_)
-    throw std::runtime_error(fmt::format("cannot open '{}' for writing", sum.failure_log.string()));
+    throw IoFault(fmt::format("cannot open '{}' for writing: {}", sum.failure_log.string(),
+                              std::strerror(errno)));
   Progress progress(todo.size(), "trials", 1.0, options_.progress);
   // Faults (io_fault.hpp) and signals (interrupt.hpp) stop the run: no later trial starts, a
   // trial in progress leaves no file, the finished ones are in the manifest for a resume.
@@ -351,6 +359,12 @@ EnsembleSummary EnsembleRunner::run() {
     }
   }
   const std::size_t kept = manifest_.trials.size();
+  std::error_code ec;
+  if (!fault.empty() && team.coordinator && !fs::exists(options_.out, ec))
+    throw IoFault(
+        fmt::format("{}; stopped: the folder {} no longer exists (nothing of this run "
+                    "is kept): run the same command again to start over",
+                    fault, options_.out.string()));
   if (!fault.empty())
     throw IoFault(fmt::format(
         "{}; stopped, {} finished trial(s) are in the manifest: free space or fix the folder and "

@@ -13,6 +13,8 @@
 #include <memory>
 #include <stdexcept>
 
+#include "vibrobed/experiment/io_fault.hpp"
+
 namespace fs = std::filesystem;
 
 namespace vibrobed::experiment {
@@ -63,8 +65,9 @@ std::string num(double x) {
   return fmt::format("{}", x);
 }
 
+// An I/O fault (read-only, vanished or full folder): the command's I/O status (io_fault.hpp).
 [[noreturn]] void fail_errno(const std::string& what, const fs::path& path) {
-  throw std::runtime_error(fmt::format("{}: {}: {}", path.string(), what, std::strerror(errno)));
+  throw IoFault(fmt::format("{}: {}: {}", path.string(), what, std::strerror(errno)));
 }
 
 }  // namespace
