@@ -17,6 +17,7 @@ PKGS=(
   libgtest-dev libbenchmark-dev librapidcheck-dev
   python3-matplotlib python3-numpy
   clang-format
+  catkin-tools
 )
 if [[ "$1" == "--with-rviz" || "${VIBROBED_RVIZ:-0}" == "1" ]]; then
   PKGS+=(rviz xvfb xauth x11-apps netpbm)
