@@ -24,7 +24,7 @@ mkdir -p "$SCRATCH/ok"
 [ "$(grep -c '^[^#]*,floor,' "$SCRATCH/ok/t.csv")" = 101 ] || fail "complete run: expected 101 floor rows"
 [ "$(find "$SCRATCH/ok" -name '*.tmp' | wc -l)" = 0 ] || fail "complete run: temporary file left"
 
-# 2. SIGINT: a 300 s run cannot end within 2 s (it takes minutes), so the signal always lands.
+# 2. SIGINT: a 300 s run cannot end within 2 s (about 30 s on the 2-core VM), so the signal lands.
 mkdir -p "$SCRATCH/int"
 rc=0
 timeout --preserve-status -s INT 2 "$BIN" "${RUN[@]}" --duration 300 --trajectory-csv "$SCRATCH/int/t.csv" \
