@@ -208,11 +208,12 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
   endforeach()
   add_test(NAME layering_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layers.sh ${CMAKE_BINARY_DIR})
 
-  # The node soak, 35 s (about 50 s wall in all; scripts/soak.sh, results in docs/ros.md).
-  add_test(NAME ros_soak_35s COMMAND env VIBROBED_BUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} SOAK_NO_BUILD=1 SOAK_RTF=2
-           bash scripts/soak.sh 35 ${CMAKE_CURRENT_BINARY_DIR}/soak_test WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  # The node soak, 60 s at real_time_factor 0 (about 75 s wall in all; scripts/soak.sh, results
+  # in docs/ros.md).
+  add_test(NAME ros_soak_60s_rtf0 COMMAND env VIBROBED_BUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} SOAK_NO_BUILD=1 SOAK_RTF=0
+           bash scripts/soak.sh 60 ${CMAKE_CURRENT_BINARY_DIR}/soak_test WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   # Alone: beside other tests on 2 cores its subscriber falls behind and drops samples.
-  set_tests_properties(ros_soak_35s PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+  set_tests_properties(ros_soak_60s_rtf0 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 
   file(GLOB ros_tests CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ros_tests})

@@ -14,8 +14,9 @@
 #   NODE_NICE (10: the node, the one CPU-heavy process, runs below the recorder and the
 #   subscriber; start the script itself WITHOUT nice, or the consumers starve, see docs/ros.md),
 #   VIBROBED_BUILD_DIR (build-release), SOAK_NO_BUILD=1 (do not build vibrobed_node and
-#   soak_monitor first), SOAK_RTF (0: as fast as possible; the test suite uses 2, a rate the
-#   recorder and the subscriber keep up with on a loaded machine, so its counts are exact).
+#   soak_monitor first), SOAK_RTF (0: as fast as possible, as the test suite's
+#   ros_soak_60s_rtf0 runs it, alone; 2 is a rate the recorder and the subscriber keep up with
+#   on a machine too busy for 0, see docs/ros.md).
 # Exit: 0 every check passed, 1 a check failed, 2 bad usage or the setup failed.
 set -eo pipefail
 cd "$(dirname "$0")/.."
