@@ -36,6 +36,31 @@ source build-release/devel/setup.bash
 rm -rf build-release/test_results
 cd build-release
 ctest --output-on-failure -j2 --timeout 900 || status=$?
+
+# --- catkin_make install (issue 11): a copy of this checkout as the only package of a scratch
+# workspace, in a clean environment (nothing sourced: Debian's ROS is in /usr), must configure,
+# build and install, and the installed package must be found by rospack and its `vibrobed`
+# must run. VIBROBED_SKIP_CATKIN_INSTALL=1 skips it; the log is build-release/catkin_install.log.
+if [ "${VIBROBED_SKIP_CATKIN_INSTALL:-0}" != 1 ]; then
+  echo "run_tests: catkin_make install in a scratch workspace"
+  WS=$(mktemp -d /tmp/vibrobed-catkin-ws.XXXXXX)
+  mkdir -p "$WS/src/vibrobed"
+  (cd "$ROOT" && tar --exclude='./build-*' --exclude=./.git -cf - .) | tar -xf - -C "$WS/src/vibrobed"
+  # shellcheck disable=SC2016
+  env -i PATH=/usr/bin:/bin HOME="$HOME" ROS_HOME="$ROS_HOME" bash -ec '
+    cd "$1"
+    catkin_make install -DCATKIN_ENABLE_TESTING=OFF -j2
+    source install/setup.bash
+    [ "$(rospack find vibrobed)" = "$1/install/share/vibrobed" ]
+    [ -x install/lib/vibrobed/vibrobed_node ]
+    install/lib/vibrobed/vibrobed run --scene install/share/vibrobed/config/main_experiment.yaml \
+      --duration 0.05 > /dev/null' _ "$WS" > "$ROOT/build-release/catkin_install.log" 2>&1 || {
+    tail -20 "$ROOT/build-release/catkin_install.log"
+    echo "run_tests: catkin_make install FAILED (log: build-release/catkin_install.log)"
+    status=1
+  }
+  rm -rf "$WS"
+fi
 # catkin's own verdict over the result files. Its "Summary: N tests" is not the number of test
 # cases: it adds up the tests attribute of both the <testsuites> root and every <testsuite> of
 # a GoogleTest file (each case twice), and a rostest writes two files for the same cases
