@@ -31,12 +31,15 @@ std::int64_t monotonic_ns() {
 
 void on_signal(int sig) {
   const std::int64_t now = monotonic_ns();
-  int expected = 0;
-  if (!g_signal.compare_exchange_strong(expected, sig)) {
-    if (now - g_first_ns.load() < kSameRequestNs) return;  // the same request, delivered twice
-    _exit(128 + sig);                                      // a second request: quit at once
+  // The first signal's time is published before anything else: a copy may reach another thread
+  // while the first handler is still running (each thread blocks the signal only in its own
+  // handler), and must already see it.
+  std::int64_t first = 0;
+  if (!g_first_ns.compare_exchange_strong(first, now)) {
+    if (now - first < kSameRequestNs) return;  // the same request, delivered twice
+    _exit(128 + sig);                          // a second request: quit at once
   }
-  g_first_ns.store(now);
+  g_signal.store(sig);
   static const char msg[] =
       "\nvibrobed: stopping: files in progress are not kept, finished ones are (again: quit at "
       "once)\n";
@@ -69,7 +72,7 @@ InterruptGuard::~InterruptGuard() {
   // After a signal the command is on its way out with its closing line (main prints it after
   // this guard is gone): a late copy of the same signal must not kill it first with the
   // default action, so the flag-setting handler stays until the process ends.
-  if (g_signal.load() != 0) return;
+  if (g_first_ns.load() != 0) return;
   sigaction(SIGINT, &g_old_int, nullptr);
   sigaction(SIGTERM, &g_old_term, nullptr);
 }
