@@ -9,48 +9,50 @@
   roslaunch gives its nodes; pass an absolute path to write elsewhere.
 -->
 <launch>
-  <!-- YAML scene (schema: config/main_experiment.yaml) -->
-  <arg name="scene" default="$(find vibrobed)/config/main_experiment.yaml"/>
-  <!-- "key=value; key=value" overrides of scene keys, e.g. "vibration.gamma=4" -->
-  <arg name="overrides" default=""/>
-  <!-- accuracy preset: accurate | default | fast | realtime (docs/tradeoff.md); "" = the scene's -->
-  <arg name="preset" default=""/>
-  <!-- start rviz with config/vibrobed.rviz -->
-  <arg name="rviz" default="false"/>
-  <!-- rosbag record of /clock and the state topics into $(arg bag) -->
-  <arg name="record" default="false"/>
-  <arg name="bag" default="vibrobed.bag"/>
-  <!-- >= 0 replaces the scene's initial.seed -->
-  <arg name="seed" default="-1"/>
-  <!-- simulated seconds per wall second; <= 0 as fast as possible -->
-  <arg name="real_time_factor" default="1.0"/>
-  <arg name="paused" default="false"/>
-  <!-- simulated seconds; > 0: the node stops after this long (and, being required, so does
-       the launch, which closes the bag) -->
-  <arg name="duration" default="0"/>
-  <!-- replay:=true: no simulation; rosbag play (publishing the clock) of $(arg bag), markers rebuilt
-       from ~bed_state -->
-  <arg name="replay" default="false"/>
-  <arg name="marker_rate_hz" default="30"/>
-  <!-- the whole launch ends when the node ends (set false inside rostests) -->
-  <arg name="required" default="true"/>
-  <arg name="node_name" default="vibrobed"/>
-  <!-- a rosconsole (log4j properties) file for the node, passed as ROSCONSOLE_CONFIG_FILE,
-       e.g. $(find vibrobed)/config/rosconsole_quiet.config; "" = the environment's -->
-  <arg name="rosconsole_config" default="$(optenv ROSCONSOLE_CONFIG_FILE)"/>
-  <!-- extra rviz command-line options (scripts/rviz_screenshot.sh passes the fullscreen one) -->
-  <arg name="rviz_args" default=""/>
+  <!-- Every argument has a doc (roslaunch's ros-args option lists them). The
+       ones that mean "nothing" default to "none" rather than "": roslaunch lists an argument
+       whose default is "" under "Required Arguments", although it is not required. -->
+  <arg name="scene" default="$(find vibrobed)/config/main_experiment.yaml"
+       doc="YAML scene file (schema and every key: config/main_experiment.yaml)"/>
+  <arg name="overrides" default="none"
+       doc="'key=value; key=value' overrides of scene keys, e.g. 'vibration.gamma=4; granule.count=120'; none: no override"/>
+  <arg name="preset" default="none"
+       doc="accuracy preset applied before the overrides: accurate, default, fast or realtime (docs/tradeoff.md); none: the scene's values"/>
+  <arg name="rviz" default="false" doc="true: start rviz with config/vibrobed.rviz"/>
+  <arg name="record" default="false"
+       doc="true: rosbag record of /clock, ~intruder/state, ~bed_state, ~performance, ~run_info and ~vibration into the bag argument (the simulation waits for the recorder)"/>
+  <arg name="bag" default="vibrobed.bag"
+       doc="bag file written by record:=true or played by replay:=true; a relative path is relative to ROS_HOME (default ~/.ros)"/>
+  <arg name="seed" default="-1" doc="random seed of the initial state; -1: the scene's initial.seed"/>
+  <arg name="real_time_factor" default="1.0"
+       doc="simulated seconds per wall second; &lt;= 0: as fast as possible"/>
+  <arg name="paused" default="false"
+       doc="true: start paused at t = 0 (/clock, ~run_info and ~vibration are published from the start; ~unpause_physics starts the simulation)"/>
+  <arg name="duration" default="0"
+       doc="simulated seconds; &gt; 0: the node stops after this long and, with required, so does the launch (which closes the bag); 0: forever"/>
+  <arg name="replay" default="false"
+       doc="true: no simulation; rosbag play (publishing the clock) of the bag argument, markers rebuilt from ~bed_state"/>
+  <arg name="marker_rate_hz" default="30" doc="~markers display rate [Hz of wall time], in (0, 1000]"/>
+  <arg name="required" default="true"
+       doc="true: the whole launch ends when the node ends (set false inside rostests)"/>
+  <arg name="node_name" default="vibrobed" doc="name of the node: its topics are /NODE_NAME/..."/>
+  <arg name="rosconsole_config" default="$(optenv ROSCONSOLE_CONFIG_FILE none)"
+       doc="rosconsole (log4j properties) file for the node, passed as ROSCONSOLE_CONFIG_FILE, e.g. $(find vibrobed)/config/rosconsole_quiet.config; default: the environment's ROSCONSOLE_CONFIG_FILE; none: rosconsole's defaults"/>
+  <arg name="rviz_args" default="none"
+       doc="extra rviz command-line options (scripts/rviz_screenshot.sh passes the fullscreen one); none: no option"/>
+  <!-- Below, "none" is passed on as "", which the node and rviz expect (inline evals: a helper
+       arg with a value would be listed by roslaunch as a required argument). -->
 
   <param name="/use_sim_time" value="true"/>
 
   <group unless="$(arg replay)">
     <node name="$(arg node_name)" pkg="vibrobed" type="vibrobed_node" output="screen"
           required="$(arg required)">
-      <env if="$(eval rosconsole_config != '')" name="ROSCONSOLE_CONFIG_FILE"
+      <env if="$(eval rosconsole_config not in ('', 'none'))" name="ROSCONSOLE_CONFIG_FILE"
            value="$(arg rosconsole_config)"/>
       <param name="scene" value="$(arg scene)"/>
-      <param name="overrides" type="str" value="$(arg overrides)"/>
-      <param name="preset" type="str" value="$(arg preset)"/>
+      <param name="overrides" type="str" value="$(eval '' if overrides == 'none' else overrides)"/>
+      <param name="preset" type="str" value="$(eval '' if preset == 'none' else preset)"/>
       <param name="seed" type="int" value="$(arg seed)"/>
       <param name="real_time_factor" type="double" value="$(arg real_time_factor)"/>
       <param name="paused" type="bool" value="$(arg paused)"/>
@@ -64,12 +66,12 @@
     <!-- SIGINT from roslaunch (Ctrl-C) makes rosbag close and index the bag and rename
          NAME.bag.active to NAME.bag; the kill timeout leaves it time to do so. -->
     <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen"
-          args="-O $(arg bag) /clock /$(arg node_name)/intruder/state /$(arg node_name)/bed_state /$(arg node_name)/performance /$(arg node_name)/run_info"/>
+          args="-O $(arg bag) /clock /$(arg node_name)/intruder/state /$(arg node_name)/bed_state /$(arg node_name)/performance /$(arg node_name)/run_info /$(arg node_name)/vibration"/>
   </group>
 
   <group if="$(arg replay)">
     <node name="$(arg node_name)" pkg="vibrobed" type="vibrobed_node" output="screen">
-      <env if="$(eval rosconsole_config != '')" name="ROSCONSOLE_CONFIG_FILE"
+      <env if="$(eval rosconsole_config not in ('', 'none'))" name="ROSCONSOLE_CONFIG_FILE"
            value="$(arg rosconsole_config)"/>
       <param name="replay" type="bool" value="true"/>
       <param name="marker_rate_hz" type="double" value="$(arg marker_rate_hz)"/>
@@ -80,5 +82,5 @@
   </group>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz"
-        args="-d $(find vibrobed)/config/vibrobed.rviz $(arg rviz_args)"/>
+        args="-d $(find vibrobed)/config/vibrobed.rviz $(eval '' if rviz_args == 'none' else rviz_args)"/>
 </launch>

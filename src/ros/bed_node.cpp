@@ -16,6 +16,7 @@
 #include <rosgraph_msgs/Clock.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "vibrobed/core/limits.hpp"
 #include "vibrobed/io/presets.hpp"
 #include "vibrobed/io/scene_loader.hpp"
 
@@ -27,11 +28,48 @@ constexpr double kMaxLagS = 0.25;            // wall lag beyond which pacing giv
 constexpr double kPausedClockPeriodS = 0.1;  // /clock republished at 10 Hz wall while paused
 constexpr double kRequestTimeoutS = 10.0;    // a service waits this long for the sim thread
 constexpr double kSleepQuantumS = 0.004;     // pacing sleeps only when this far ahead [s wall]
+// /clock before the first tick (a paused start): the start time 0 is sent as 1 ns, because ROS
+// reads a zero time as "no time yet" (ros::Time::isValid) and /clock is never 0.
+constexpr double kStartClockS = 1e-9;
+constexpr double kFeedbackPeriodS = 0.05;  // ~run_protocol feedback and checks, 20 Hz wall
+constexpr double kPi = 3.14159265358979323846;
 
-std::string format(const char* fmt, double a = 0, double b = 0, double c = 0, double d = 0) {
-  char buffer[512];
-  std::snprintf(buffer, sizeof(buffer), fmt, a, b, c, d);
+template <typename... Args>
+std::string format(const char* fmt, Args... args) {
+  char buffer[768];
+  std::snprintf(buffer, sizeof(buffer), fmt, args...);
   return buffer;
+}
+
+/// The engine's rules for horizontal shaking (Engine::request_horizontal, core/limits.hpp),
+/// checked before a ~set_vibration request touches the engine, so that a request with a
+/// vertical and a horizontal part is applied whole or not at all. "" when allowed.
+std::string check_horizontal(double amplitude_m, double frequency_hz) {
+  if (!limits::kHorizontalAmplitudeM.contains(amplitude_m))
+    return format("horizontal_amplitude_m = %g: must be %s (or < 0 to keep A_x)", amplitude_m,
+                  limits::kHorizontalAmplitudeM.text().c_str());
+  if (amplitude_m == 0.0) return "";
+  if (!limits::kFrequencyHz.contains(frequency_hz))
+    return format(
+        "horizontal_frequency_hz = %g: must be %s while horizontal_amplitude_m > 0 (<= 0 keeps "
+        "f_x)",
+        frequency_hz, limits::kFrequencyHz.text().c_str());
+  const double w = 2.0 * kPi * frequency_hz;
+  if (!(amplitude_m * w * w <= limits::kMaxHorizontalAccelMps2))
+    return format(
+        "horizontal acceleration A_x (2 pi f_x)^2 = %g m/s^2 (A_x = %g m, f_x = %g Hz): must be "
+        "<= %g",
+        amplitude_m * w * w, amplitude_m, frequency_hz, limits::kMaxHorizontalAccelMps2);
+  return "";
+}
+
+/// The next instant after t at which a steady axis passes its mean position (cos(phase) = 0).
+double next_mean_crossing(const FloorMotion& m, double t) {
+  const double w = m.omega(t);
+  if (!(m.amplitude(t) > 0.0) || !(w > 0.0)) return t;
+  const double phi = m.phase(t);
+  const double target = 0.5 * kPi + std::ceil((phi - 0.5 * kPi) / kPi) * kPi;
+  return t + (target - phi) / w;
 }
 
 std::string trim(const std::string& s) {
@@ -188,14 +226,20 @@ BedNode::BedNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 100);
   intruder_state_pub_ = pnh_.advertise<IntruderState>("intruder/state", 1000);
   intruder_pose_pub_ = pnh_.advertise<geometry_msgs::PoseStamped>("intruder/pose", 1000);
+  intruders_pub_ = pnh_.advertise<IntruderArray>("intruders", 1000);
   bed_state_pub_ = pnh_.advertise<BedState>("bed_state", 200);
   performance_pub_ = pnh_.advertise<Performance>("performance", 10);
   run_info_pub_ = pnh_.advertise<RunInfo>("run_info", 1, /*latch=*/true);
+  vibration_pub_ = pnh_.advertise<Vibration>("vibration", 1, /*latch=*/true);
+  tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
+  static_tf_broadcaster_ = std::make_unique<tf2_ros::StaticTransformBroadcaster>();
+  static_tf_broadcaster_->sendTransform(make_world_to_bed(ros::Time()));
 
   pause_srv_ = pnh_.advertiseService("pause_physics", &BedNode::on_pause, this);
   unpause_srv_ = pnh_.advertiseService("unpause_physics", &BedNode::on_unpause, this);
   reset_srv_ = pnh_.advertiseService("reset_simulation", &BedNode::on_reset, this);
   insert_srv_ = pnh_.advertiseService("insert_intruder", &BedNode::on_insert_intruder, this);
+  remove_srv_ = pnh_.advertiseService("remove_intruder", &BedNode::on_remove_intruder, this);
   vibration_srv_ = pnh_.advertiseService("set_vibration", &BedNode::on_set_vibration, this);
 
   // dynamic_reconfigure starts from the scene's values, not from what an earlier run left on
@@ -232,6 +276,7 @@ BedNode::~BedNode() {
     stop_ = true;
   }
   queue_cv_.notify_all();
+  protocol_server_.reset();  // joins its execute thread (which sees stop_ and aborts the goal)
   if (thread_.joinable()) thread_.join();
   replay_timer_.stop();
 }
@@ -244,6 +289,10 @@ void BedNode::start() {
     return;
   }
   thread_ = std::thread([this] { run(); });
+  protocol_server_ = std::make_unique<ProtocolServer>(
+      pnh_, "run_protocol", [this](const RunProtocolGoalConstPtr& goal) { on_run_protocol(goal); },
+      /*auto_start=*/false);
+  protocol_server_->start();
 }
 
 double BedNode::wall_now_s() {
@@ -258,6 +307,10 @@ RequestReply BedNode::submit(RequestKind kind, double a, double b, double c) {
   request->a = a;
   request->b = b;
   request->c = c;
+  return submit(std::move(request));
+}
+
+RequestReply BedNode::submit(std::unique_ptr<Request> request) {
   std::future<RequestReply> future = request->reply.get_future();
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
@@ -278,10 +331,25 @@ RequestReply BedNode::submit(RequestKind kind, double a, double b, double c) {
   return future.get();
 }
 
-RequestReply BedNode::set_vibration(double frequency_hz, double gamma, double amplitude_m) {
-  // Every range is the engine's (vibrobed/core/limits.hpp): Engine::request_vibration
-  // refuses what it does not carry, with the reason.
-  return submit(RequestKind::Vibration, frequency_hz, gamma, amplitude_m);
+RequestReply BedNode::set_vibration(double frequency_hz, double gamma, double amplitude_m,
+                                    double horizontal_amplitude_m, double horizontal_frequency_hz) {
+  // Every range is the engine's (vibrobed/core/limits.hpp): Engine::request_vibration and
+  // Engine::request_horizontal refuse what they do not carry, with the reason.
+  if (!std::isfinite(horizontal_amplitude_m) || !std::isfinite(horizontal_frequency_hz)) {
+    RequestReply refused;
+    refused.message =
+        "refused: horizontal_amplitude_m and horizontal_frequency_hz must be finite numbers "
+        "(< 0 and <= 0 keep them); nothing changed";
+    return refused;
+  }
+  auto request = std::make_unique<Request>();
+  request->kind = RequestKind::Vibration;
+  request->a = frequency_hz;
+  request->b = gamma;
+  request->c = amplitude_m;
+  request->d = horizontal_amplitude_m;
+  request->e = horizontal_frequency_hz;
+  return submit(std::move(request));
 }
 
 RequestReply BedNode::set_real_time_factor(double factor) {
@@ -319,13 +387,26 @@ bool BedNode::on_reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
 bool BedNode::on_insert_intruder(InsertIntruder::Request& req, InsertIntruder::Response& res) {
   RequestReply reply;
   auto finite = [](double x) { return std::isfinite(x); };
-  if (!finite(req.diameter_ratio) || !finite(req.mass_ratio) || !finite(req.height_d0)) {
-    reply.message = "refused: diameter_ratio, mass_ratio and height_d0 must be finite numbers";
+  if (!finite(req.diameter_ratio) || !finite(req.mass_ratio) || !finite(req.height_d0) ||
+      !finite(req.x_d0)) {
+    reply.message =
+        "refused: diameter_ratio, mass_ratio, height_d0 and x_d0 must be finite numbers; "
+        "nothing changed";
   } else {  // ranges: Engine::request_intruder (vibrobed/core/limits.hpp)
-    reply = submit(RequestKind::Intruder, req.diameter_ratio, req.mass_ratio, req.height_d0);
+    auto request = std::make_unique<Request>();
+    request->kind = RequestKind::Intruder;
+    request->spec.diameter_ratio = req.diameter_ratio;
+    request->spec.mass_ratio = req.mass_ratio;
+    request->spec.height_d0 =
+        req.height_d0 > 0.0
+            ? req.height_d0
+            : (scene_.intruders.empty() ? IntruderSpec{} : scene_.intruders.front()).height_d0;
+    if (req.x_d0 >= 0.0) request->spec.x_d0 = req.x_d0;  // < 0: W/2
+    reply = submit(std::move(request));
   }
   res.success = reply.success;
   res.status_message = reply.message;
+  res.id = reply.success ? reply.id : -1;
   if (reply.success)
     ROS_INFO("vibrobed: insert_intruder: %s", reply.message.c_str());
   else
@@ -333,8 +414,23 @@ bool BedNode::on_insert_intruder(InsertIntruder::Request& req, InsertIntruder::R
   return true;
 }
 
+bool BedNode::on_remove_intruder(RemoveIntruder::Request& req, RemoveIntruder::Response& res) {
+  auto request = std::make_unique<Request>();
+  request->kind = RequestKind::RemoveIntruder;
+  request->id = req.id;
+  const RequestReply reply = submit(std::move(request));
+  res.success = reply.success;
+  res.status_message = reply.message;
+  if (reply.success)
+    ROS_INFO("vibrobed: remove_intruder: %s", reply.message.c_str());
+  else
+    ROS_WARN("vibrobed: remove_intruder: %s", reply.message.c_str());
+  return true;
+}
+
 bool BedNode::on_set_vibration(SetVibration::Request& req, SetVibration::Response& res) {
-  const RequestReply reply = set_vibration(req.frequency_hz, req.gamma, req.amplitude_m);
+  const RequestReply reply = set_vibration(req.frequency_hz, req.gamma, req.amplitude_m,
+                                           req.horizontal_amplitude_m, req.horizontal_frequency_hz);
   res.success = reply.success;
   res.status_message = reply.message;
   res.applies_from_s = reply.applies_from_s;
@@ -389,6 +485,102 @@ void BedNode::on_reconfigure(VibrationConfig& config, std::uint32_t /*level*/) {
   config = reconfigure_config_;  // report the effective values (refused ones revert)
 }
 
+// --- ~run_protocol (the action server's execute thread) ---------------------------------------
+
+BedNode::VibrationStatus BedNode::vibration_status() {
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  return status_;
+}
+
+void BedNode::on_run_protocol(const RunProtocolGoalConstPtr& goal) {
+  RunProtocolResult result;
+  auto abort = [&](const std::string& message) {
+    result.message = message;
+    ROS_WARN("vibrobed: run_protocol: %s", message.c_str());
+    protocol_server_->setAborted(result, message);
+  };
+  auto describe = [](const VibrationState& v) {
+    return format("f = %.6g Hz, Gamma = %.6g, A = %.6g m, A_x = %.6g m, f_x = %.6g Hz",
+                  v.frequency_hz, v.gamma, v.amplitude_m, v.horizontal_amplitude_m,
+                  v.horizontal_frequency_hz);
+  };
+  if (goal->steps.empty()) {
+    abort(
+        "refused: the goal has no steps (give at least one ProtocolStep; to stop a running "
+        "protocol, cancel its goal); nothing changed");
+    return;
+  }
+  auto request = std::make_unique<Request>();
+  request->kind = RequestKind::StartProtocol;
+  request->steps = protocol_from_goal(*goal);
+  const RequestReply started = submit(std::move(request));
+  if (!started.success) {
+    result.applied = to_message(started.state, to_ros_time(started.clock_s));
+    abort(started.message);
+    return;
+  }
+  ROS_INFO("vibrobed: run_protocol: %s", started.message.c_str());
+  const double t0 = started.clock_s;
+  const std::size_t n_steps = goal->steps.size();
+  while (true) {
+    const VibrationStatus st = vibration_status();
+    result.applied = to_message(st.state, to_ros_time(st.clock_s));
+    result.steps_started = st.state.protocol_step + 1;
+    bool stopping = false;
+    {
+      std::lock_guard<std::mutex> lock(queue_mutex_);
+      stopping = stop_ || finished_;
+    }
+    if (stopping || !ros::ok()) {
+      abort("the simulation has stopped");
+      return;
+    }
+    if (st.generation != started.generation) {
+      result.steps_started = 0;
+      abort(
+          "the protocol was replaced: ~reset_simulation restarted the scene (and its own "
+          "protocol)");
+      return;
+    }
+    if (st.collapsed) {
+      abort("the engine stopped after a collapse; call ~reset_simulation");
+      return;
+    }
+    if (protocol_server_->isPreemptRequested()) {
+      auto stop = std::make_unique<Request>();
+      stop->kind = RequestKind::StopProtocol;
+      stop->generation = started.generation;
+      const RequestReply stopped = submit(std::move(stop));
+      result.preempted = true;
+      result.completed = false;
+      result.steps_started = stopped.state.protocol_step + 1;
+      result.applied = to_message(stopped.state, to_ros_time(stopped.clock_s));
+      result.message = format(
+          "preempted at t = %.6f s (%.6f s into the protocol) with %d of %zu steps started: %s; "
+          "the remaining steps are dropped, a ramp in progress stops at its axis' next mean "
+          "crossing keeping what it reached",
+          stopped.clock_s, stopped.clock_s - t0, result.steps_started, n_steps,
+          stopped.success ? describe(stopped.state).c_str() : stopped.message.c_str());
+      ROS_INFO("vibrobed: run_protocol: %s", result.message.c_str());
+      protocol_server_->setPreempted(result, result.message);
+      return;
+    }
+    protocol_server_->publishFeedback(make_protocol_feedback(st.state, st.clock_s - t0));
+    if (st.state.protocol_done) {
+      result.completed = true;
+      result.steps_started = static_cast<std::int32_t>(n_steps);
+      result.message = format("completed: %zu steps in %.6f s of simulated time (t = %.6f s): %s",
+                              n_steps, st.clock_s - t0, st.clock_s, describe(st.state).c_str());
+      ROS_INFO("vibrobed: run_protocol: %s", result.message.c_str());
+      protocol_server_->setSucceeded(result, result.message);
+      return;
+    }
+    std::unique_lock<std::mutex> lock(queue_mutex_);
+    queue_cv_.wait_for(lock, std::chrono::duration<double>(kFeedbackPeriodS),
+                       [this] { return stop_; });
+  }
+}
+
 // --- replay mode ----------------------------------------------------------------------------
 
 void BedNode::on_replay_bed_state(const BedState::ConstPtr& msg) {
@@ -439,6 +631,13 @@ void BedNode::wait_for_subscribers() {
 
 void BedNode::run() {
   wait_for_subscribers();
+  // From the start, paused or not (as gazebo): the run's description, what the container
+  // does, and (in the paused branch below) /clock.
+  run_info_pub_.publish(make_run_info(options_.scene_file, scene_to_yaml(scene_), scene_.seed,
+                                      to_ros_time(sim_clock())));
+  run_info_sent_ = true;
+  maybe_publish_vibration(true);
+  update_status();
   const double start = wall_now_s();
   anchor_pacing();
   next_marker_wall_s_ = start;
@@ -453,6 +652,7 @@ void BedNode::run() {
       if (stop_) break;
     }
     process_requests();
+    update_status();
     const double now = wall_now_s();
     maybe_publish_markers(now);
     maybe_publish_performance(now);
@@ -525,6 +725,7 @@ void BedNode::advance_slice() {
     return;
   }
   publish_due_samples();
+  maybe_publish_vibration(false);
   if (options_.duration_s > 0.0 && sim_clock() >= options_.duration_s - kEps) {
     ROS_INFO("vibrobed: ~duration = %g s of simulated time reached: stopping", options_.duration_s);
     std::lock_guard<std::mutex> lock(queue_mutex_);
@@ -534,11 +735,6 @@ void BedNode::advance_slice() {
 
 void BedNode::publish_due_samples() {
   const double t = engine_->time();
-  if (!run_info_sent_ && t > 0.0) {
-    run_info_pub_.publish(make_run_info(options_.scene_file, scene_to_yaml(scene_), scene_.seed,
-                                        to_ros_time(sim_clock())));
-    run_info_sent_ = true;
-  }
   if (static_cast<double>(clock_ticks_ + 1) / options_.clock_rate_hz <= t + kEps) {
     ++clock_ticks_;
     publish_clock();
@@ -550,6 +746,7 @@ void BedNode::publish_due_samples() {
     intruder_state_pub_.publish(state);
     if (state.present && intruder_pose_pub_.getNumSubscribers() > 0)
       intruder_pose_pub_.publish(make_intruder_pose(state));
+    publish_intruders();
   }
   if (bed_state_rate_hz_ > 0.0 &&
       static_cast<double>(bed_samples_ + 1) / bed_state_rate_hz_ <= t + kEps) {
@@ -560,12 +757,50 @@ void BedNode::publish_due_samples() {
 }
 
 void BedNode::publish_clock() {
-  const double now = collapsed_ ? last_clock_s_ : sim_clock();
-  if (!(now > 0.0)) return;  // /clock is never 0
+  // /clock is never 0 and never goes back; before the first tick (a paused start) it is the
+  // start time, sent as kStartClockS.
+  const double now =
+      std::max({collapsed_ ? last_clock_s_ : sim_clock(), last_clock_s_, kStartClockS});
   rosgraph_msgs::Clock clock;
-  clock.clock = to_ros_time(std::max(now, last_clock_s_));
-  last_clock_s_ = std::max(now, last_clock_s_);
+  clock.clock = to_ros_time(now);
+  last_clock_s_ = now;
   clock_pub_.publish(clock);
+}
+
+void BedNode::publish_intruders() {
+  const IntruderArray array = make_intruder_array(*engine_, clock_offset_s_);
+  if (!array.intruders.empty()) {
+    std::vector<geometry_msgs::TransformStamped> frames;
+    frames.reserve(array.intruders.size());
+    for (const IntruderState& s : array.intruders) frames.push_back(make_intruder_transform(s));
+    tf_broadcaster_->sendTransform(frames);
+  }
+  intruders_pub_.publish(array);
+}
+
+void BedNode::maybe_publish_vibration(bool force) {
+  const VibrationState v = engine_->vibration();
+  if (!force && vibration_sent_ && v.changes == vibration_changes_seen_) return;
+  vibration_pub_.publish(to_message(v, to_ros_time(sim_clock())));
+  vibration_changes_seen_ = v.changes;
+  vibration_sent_ = true;
+}
+
+void BedNode::update_status() {
+  VibrationStatus st;
+  st.state = engine_->vibration();
+  st.clock_s = collapsed_ ? last_clock_s_ : sim_clock();
+  st.collapsed = collapsed_;
+  st.generation = protocol_generation_;
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  status_ = st;
+}
+
+std::vector<std::int32_t> BedNode::intruder_indices() const {
+  std::vector<std::int32_t> indices;
+  for (const IntruderInfo& in : engine_->intruders())
+    if (in.present) indices.push_back(static_cast<std::int32_t>(in.index));
+  return indices;
 }
 
 void BedNode::maybe_publish_markers(double wall_now) {
@@ -576,12 +811,16 @@ void BedNode::maybe_publish_markers(double wall_now) {
   if (markers_pub_.getNumSubscribers() == 0) return;
   if (!collapsed_) {
     last_bed_ = make_bed_state(*engine_, clock_offset_s_);
+    last_intruder_indices_ = intruder_indices();
     have_last_bed_ = true;
   }
   if (!have_last_bed_) return;
   MarkerOptions options;
   options.gravity_mps2 = scene_.gravity_mps2;
+  options.intruder_indices = last_intruder_indices_;
+  options.intruder_slots = intruder_slots_;
   markers_pub_.publish(make_markers(last_bed_, options));
+  intruder_slots_ = std::max(intruder_slots_, last_intruder_indices_.size());
 }
 
 void BedNode::maybe_publish_performance(double wall_now) {
@@ -644,6 +883,8 @@ RequestReply BedNode::apply(Request& request) {
       break;
     case RequestKind::Reset: {
       reset_engine();
+      ++protocol_generation_;  // a running ~run_protocol goal is aborted
+      maybe_publish_vibration(true);
       reply.success = true;
       reply.vibration.frequency_hz = scene_.frequency_hz;
       reply.vibration.gamma = scene_.gamma;
@@ -661,18 +902,62 @@ RequestReply BedNode::apply(Request& request) {
         reply.message = "refused: the engine stopped after a collapse; call ~reset_simulation";
         break;
       }
+      // Horizontal part (~set_vibration only): A_x < 0 and f_x <= 0 keep; it is requested
+      // only when it changes something, and checked before either part is applied.
+      const VibrationState now = engine_->vibration();
+      const bool horizontal = request.kind == RequestKind::Vibration &&
+                              ((request.d >= 0.0 && request.d != now.horizontal_amplitude_m) ||
+                               (request.e > 0.0 && request.e != now.horizontal_frequency_hz));
+      const double a_x = request.d >= 0.0 ? request.d : now.horizontal_amplitude_m;
+      const double f_x = request.e > 0.0 ? request.e : now.horizontal_frequency_hz;
+      const bool vertical = request.kind == RequestKind::VibrationExact || !horizontal ||
+                            request.a != 0.0 || request.b != 0.0 || request.c != 0.0;
+      if (horizontal) {
+        const std::string problem = check_horizontal(a_x, f_x);
+        if (!problem.empty()) {
+          reply.message = "refused: " + problem + "; nothing changed";
+          break;
+        }
+      }
       try {
-        const VibrationChange c =
-            request.kind == RequestKind::Vibration
-                ? engine_->request_vibration(request.a, request.b, request.c)
-                : engine_->request_vibration_exact(request.a, request.b);
+        std::string text;
+        if (vertical) {
+          const VibrationChange c =
+              request.kind == RequestKind::Vibration
+                  ? engine_->request_vibration(request.a, request.b, request.c)
+                  : engine_->request_vibration_exact(request.a, request.b);
+          reply.vibration = c;
+          reply.applies_from_s = clock_offset_s_ + c.applies_from_s;
+          text = format(
+              "f = %.6g Hz, Gamma = %.6g, A = %.6g m from t = %.6f s (the "
+              "floor's next mean crossing)",
+              c.frequency_hz, c.gamma, c.amplitude_m, reply.applies_from_s);
+        } else {
+          reply.vibration.frequency_hz = now.frequency_hz;
+          reply.vibration.gamma = now.gamma;
+          reply.vibration.amplitude_m = now.amplitude_m;
+        }
+        if (horizontal) {
+          const bool ramping = engine_->horizontal().ramping();
+          const double t_x =
+              clock_offset_s_ + next_mean_crossing(engine_->horizontal(), engine_->time());
+          engine_->request_horizontal(a_x, f_x);
+          if (!vertical) reply.applies_from_s = t_x;
+          text +=
+              (text.empty() ? "" : "; ") +
+              (ramping ? format("A_x = %.6g m, f_x = %.6g Hz after the running horizontal "
+                                "ramp (at the first x_c = 0 after it)",
+                                a_x, f_x)
+                       : format("A_x = %.6g m, f_x = %.6g Hz from t = %.6f s (%s)", a_x, f_x, t_x,
+                                now.horizontal_amplitude_m > 0.0
+                                    ? "the container's next x_c = 0"
+                                    : "at once: the container is not shaking sideways"));
+        } else {
+          text += format("; A_x = %.6g m, f_x = %.6g Hz kept", now.horizontal_amplitude_m,
+                         now.horizontal_frequency_hz);
+        }
         reply.success = true;
-        reply.vibration = c;
-        reply.applies_from_s = clock_offset_s_ + c.applies_from_s;
-        reply.message = format(
-            "f = %.6g Hz, Gamma = %.6g, A = %.6g m from t = %.6f s (the "
-            "floor's next mean crossing)",
-            c.frequency_hz, c.gamma, c.amplitude_m, reply.applies_from_s);
+        reply.message = text;
       } catch (const std::invalid_argument& e) {
         reply.message = std::string("refused: ") + e.what() + "; nothing changed";
       }
@@ -683,21 +968,62 @@ RequestReply BedNode::apply(Request& request) {
         reply.message = "refused: the engine stopped after a collapse; call ~reset_simulation";
         break;
       }
-      const double height =
-          request.c > 0.0
-              ? request.c
-              : (scene_.intruders.empty() ? IntruderSpec{} : scene_.intruders.front()).height_d0;
-      const IntruderRequest r =
-          engine_->request_intruder(request.a, request.b, height, engine_->time());
+      IntruderSpec spec = request.spec;
+      spec.insert_time_s = engine_->time();
+      const IntruderRequest r = engine_->request_intruder(spec);
       reply.success = r.accepted;
+      reply.id = r.id;
       if (r.accepted) {
+        const std::string x = spec.x_d0 ? format("x = %g d0", *spec.x_d0) : std::string("x = W/2");
         reply.message = format(
-            "intruder d_I/d0 = %g, m_I/m0 = %g, centre %g d0 above the mean "
+            "intruder %d: d_I/d0 = %g, m_I/m0 = %g, centre at %s, %g d0 above the mean "
             "floor, inserted from t = %.6f s (later if the spot is taken)",
-            request.a, request.b, height, sim_clock());
+            r.id, spec.diameter_ratio, spec.mass_ratio, x.c_str(), spec.height_d0, sim_clock());
       } else {
         reply.message = "refused: " + r.message + "; nothing changed";
       }
+      break;
+    }
+    case RequestKind::RemoveIntruder: {
+      if (collapsed_) {
+        reply.message = "refused: the engine stopped after a collapse; call ~reset_simulation";
+        break;
+      }
+      const IntruderRequest r = engine_->remove_intruder(request.id);
+      reply.success = r.accepted;
+      reply.id = request.id;
+      reply.message = r.accepted ? format("%s at t = %.6f s", r.message.c_str(), sim_clock())
+                                 : "refused: " + r.message + "; nothing changed";
+      break;
+    }
+    case RequestKind::StartProtocol: {
+      reply.clock_s = sim_clock();
+      reply.state = engine_->vibration();
+      if (collapsed_) {
+        reply.message = "refused: the engine stopped after a collapse; call ~reset_simulation";
+        break;
+      }
+      try {
+        engine_->start_protocol(request.steps);
+      } catch (const std::invalid_argument& e) {
+        reply.message = std::string("refused: ") + e.what() + "; nothing changed";
+        break;
+      }
+      ++protocol_generation_;
+      reply.success = true;
+      reply.generation = protocol_generation_;
+      reply.state = engine_->vibration();
+      reply.message = format("%zu steps from t = %.6f s (step times are from there)",
+                             request.steps.size(), reply.clock_s);
+      update_status();  // the action sees this protocol from its first check on
+      break;
+    }
+    case RequestKind::StopProtocol: {
+      if (!collapsed_ && request.generation == protocol_generation_) engine_->stop_protocol();
+      reply.success = !collapsed_;
+      if (collapsed_) reply.message = "the engine stopped after a collapse";
+      reply.clock_s = collapsed_ ? last_clock_s_ : sim_clock();
+      reply.state = engine_->vibration();
       break;
     }
     case RequestKind::RealTimeFactor:
@@ -717,7 +1043,7 @@ RequestReply BedNode::apply(Request& request) {
 void BedNode::reset_engine() {
   // The clock goes on from where it was: node clock = offset + engine time.
   const double now = collapsed_ ? last_clock_s_ : sim_clock();
-  clock_offset_s_ = std::max(now, last_clock_s_);
+  clock_offset_s_ = std::max(now, last_clock_s_ > kStartClockS ? last_clock_s_ : 0.0);
   engine_ = std::make_unique<Engine>(scene_);
   clock_ticks_ = intruder_samples_ = bed_samples_ = 0;
   collapsed_ = false;

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #ifndef VIBROBED_VERSION  // set by CMake from package.xml
 #define VIBROBED_VERSION "0.1.0"
@@ -145,6 +147,100 @@ IntruderState make_intruder_state(const Engine& engine, double clock_offset_s) {
                              to_ros_time(clock_offset_s + engine.time()));
 }
 
+IntruderArray make_intruder_array(const std::vector<IntruderSample>& samples,
+                                  const ros::Time& stamp) {
+  IntruderArray msg;
+  msg.header.frame_id = kBedFrame;
+  msg.header.stamp = stamp;
+  msg.intruders.reserve(samples.size());
+  for (const IntruderSample& s : samples) msg.intruders.push_back(to_message(s));
+  return msg;
+}
+
+IntruderArray make_intruder_array(const Engine& engine, double clock_offset_s) {
+  std::vector<IntruderSample> samples = intruder_samples(engine);
+  for (IntruderSample& s : samples) {
+    s.t_s += clock_offset_s;
+    s.inserted_at_s += clock_offset_s;
+  }
+  return make_intruder_array(samples, to_ros_time(clock_offset_s + engine.time()));
+}
+
+std::string intruder_frame(int id) {
+  return "intruder_" + std::to_string(id);
+}
+
+geometry_msgs::TransformStamped make_intruder_transform(const IntruderState& state) {
+  geometry_msgs::TransformStamped tf;
+  tf.header.frame_id = kBedFrame;
+  tf.header.stamp = state.header.stamp;
+  tf.child_frame_id = intruder_frame(state.id);
+  tf.transform.translation.x = state.x_m;
+  tf.transform.translation.y = state.y_m;
+  tf.transform.translation.z = 0.0;
+  tf.transform.rotation.z = std::sin(0.5 * state.theta_rad);
+  tf.transform.rotation.w = std::cos(0.5 * state.theta_rad);
+  return tf;
+}
+
+geometry_msgs::TransformStamped make_world_to_bed(const ros::Time& stamp) {
+  geometry_msgs::TransformStamped tf;
+  tf.header.frame_id = kWorldFrame;
+  tf.header.stamp = stamp;
+  tf.child_frame_id = kBedFrame;
+  // +90 degrees about x: bed y -> world z, bed z -> world -y, bed x -> world x.
+  tf.transform.rotation.x = std::sqrt(0.5);
+  tf.transform.rotation.w = std::sqrt(0.5);
+  return tf;
+}
+
+Vibration to_message(const VibrationState& v, const ros::Time& stamp) {
+  Vibration msg;
+  msg.header.frame_id = kBedFrame;
+  msg.header.stamp = stamp;
+  msg.frequency_hz = v.frequency_hz;
+  msg.gamma = v.gamma;
+  msg.amplitude_m = v.amplitude_m;
+  msg.horizontal_amplitude_m = v.horizontal_amplitude_m;
+  msg.horizontal_frequency_hz = v.horizontal_frequency_hz;
+  msg.ramping = v.ramping;
+  msg.protocol_step = v.protocol_step;
+  msg.protocol_steps = static_cast<std::uint32_t>(v.protocol_steps);
+  msg.changes = v.changes;
+  return msg;
+}
+
+ProtocolStep from_message(const ProtocolStepMsg& m) {
+  ProtocolStep step;
+  step.at_s = m.at_s;
+  step.ramp_s = m.ramp_s;
+  // "keep" values become unset; NaN is not a keep value and goes on to the engine's checks.
+  if (!(m.frequency_hz <= 0.0)) step.frequency_hz = m.frequency_hz;
+  if (!(m.gamma < 0.0)) step.gamma = m.gamma;
+  if (!(m.amplitude_m < 0.0)) step.amplitude_m = m.amplitude_m;
+  if (!(m.horizontal_amplitude_m < 0.0)) step.horizontal_amplitude_m = m.horizontal_amplitude_m;
+  if (!(m.horizontal_frequency_hz <= 0.0)) step.horizontal_frequency_hz = m.horizontal_frequency_hz;
+  return step;
+}
+
+std::vector<ProtocolStep> protocol_from_goal(const RunProtocolGoal& goal) {
+  std::vector<ProtocolStep> steps;
+  steps.reserve(goal.steps.size());
+  for (const auto& m : goal.steps) steps.push_back(from_message(m));
+  return steps;
+}
+
+RunProtocolFeedback make_protocol_feedback(const VibrationState& v, double t_from_start_s) {
+  RunProtocolFeedback fb;
+  fb.step = v.protocol_step;
+  fb.t_s = t_from_start_s;
+  fb.frequency_hz = v.frequency_hz;
+  fb.gamma = v.gamma;
+  fb.horizontal_amplitude_m = v.horizontal_amplitude_m;
+  fb.ramping = v.ramping;
+  return fb;
+}
+
 geometry_msgs::PoseStamped make_intruder_pose(const IntruderState& state) {
   geometry_msgs::PoseStamped pose;
   pose.header = state.header;
@@ -234,10 +330,23 @@ visualization_msgs::MarkerArray make_markers(const BedState& bed, const MarkerOp
   visualization_msgs::MarkerArray array;
   const std::size_t n = std::min(
       {bed.x_m.size(), bed.y_m.size(), bed.vx_mps.size(), bed.vy_mps.size(), bed.radius_m.size()});
-  // Granule diameter d0: the first disk that is not the intruder.
+  // The intruders' indices (valid ones only), and a mask of them.
+  std::vector<std::int32_t> intruders;
+  if (options.intruder_indices.empty()) {
+    if (bed.intruder_index >= 0) intruders.push_back(bed.intruder_index);
+  } else {
+    intruders = options.intruder_indices;
+  }
+  intruders.erase(
+      std::remove_if(intruders.begin(), intruders.end(),
+                     [n](std::int32_t i) { return i < 0 || static_cast<std::size_t>(i) >= n; }),
+      intruders.end());
+  std::vector<bool> is_intruder(n, false);
+  for (const std::int32_t i : intruders) is_intruder[static_cast<std::size_t>(i)] = true;
+  // Granule diameter d0: the first disk that is not an intruder.
   double d0 = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (static_cast<std::int32_t>(i) != bed.intruder_index) {
+    if (!is_intruder[i]) {
       d0 = 2.0 * bed.radius_m[i];
       break;
     }
@@ -252,7 +361,7 @@ visualization_msgs::MarkerArray make_markers(const BedState& bed, const MarkerOp
   granules.points.reserve(n);
   granules.colors.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
-    if (static_cast<std::int32_t>(i) == bed.intruder_index) continue;
+    if (is_intruder[i]) continue;
     const auto colour = speed_colour(std::hypot(bed.vx_mps[i], bed.vy_mps[i]), v_ref);
     granules.points.push_back(point(bed.x_m[i], bed.y_m[i]));
     granules.colors.push_back(colour);
@@ -265,41 +374,44 @@ visualization_msgs::MarkerArray make_markers(const BedState& bed, const MarkerOp
   }
   array.markers.push_back(std::move(granules));
 
-  const bool has_intruder =
-      bed.intruder_index >= 0 && static_cast<std::size_t>(bed.intruder_index) < n;
-  if (has_intruder) {
-    const std::size_t k = static_cast<std::size_t>(bed.intruder_index);
+  // The intruders, in id order: slot k uses ids 3k (body), 3k + 1 (spoke), 3k + 2 (image).
+  std::size_t slot = 0;
+  for (const std::int32_t index : intruders) {
+    const std::size_t k = static_cast<std::size_t>(index);
+    const int base = static_cast<int>(3 * slot++);
     const double r = bed.radius_m[k];
-    Marker body = base_marker(bed, "intruder", 0, Marker::SPHERE);
+    Marker body = base_marker(bed, "intruder", base, Marker::SPHERE);
     body.pose.position = point(bed.x_m[k], bed.y_m[k]);
     body.scale.x = body.scale.y = body.scale.z = 2.0 * r;
     body.color = rgba(0.95, 0.95, 0.95, 1.0);
     const double image = periodic_image_shift(bed, bed.x_m[k], r);
     if (image != 0.0) {
       Marker ghost = body;
-      ghost.id = 2;
+      ghost.id = base + 2;
       ghost.pose.position.x += image;
       ghost.color.a = 0.45f;  // an image, not a second intruder
       array.markers.push_back(std::move(ghost));
     } else {
-      array.markers.push_back(delete_marker(bed, "intruder", 2));
+      array.markers.push_back(delete_marker(bed, "intruder", base + 2));
     }
     array.markers.push_back(std::move(body));
-    // A spoke from the centre to the rim at angle theta: shows the intruder's rotation.
-    Marker spoke = base_marker(bed, "intruder", 1, Marker::LINE_LIST);
+    // A spoke from the centre to the rim at angle theta: shows the intruder's rotation. Drawn
+    // well in front of the sphere (whose top is at z = r): just above it, rviz's depth buffer
+    // in the face-on ortho view could not tell them apart and the sphere hid most of it.
+    Marker spoke = base_marker(bed, "intruder", base + 1, Marker::LINE_LIST);
     const double theta = k < bed.theta_rad.size() ? bed.theta_rad[k] : 0.0;
-    spoke.scale.x = std::max(line_width, 0.08 * r);
+    spoke.scale.x = std::max(line_width, 0.12 * r);
     spoke.color = rgba(0.85, 0.1, 0.6, 1.0);
-    // Slightly in front of the sphere (z > r) so that it is not hidden by it in a top view.
     geometry_msgs::Point a = point(bed.x_m[k], bed.y_m[k]);
     geometry_msgs::Point b =
         point(bed.x_m[k] + r * std::cos(theta), bed.y_m[k] + r * std::sin(theta));
-    a.z = b.z = 1.01 * r;
+    a.z = b.z = 2.0 * r + 2.0 * d0;
     spoke.points = {a, b};
     array.markers.push_back(std::move(spoke));
-  } else {
-    for (int id = 0; id < 3; ++id) array.markers.push_back(delete_marker(bed, "intruder", id));
   }
+  for (; slot < std::max<std::size_t>(options.intruder_slots, 1); ++slot)
+    for (int id = 0; id < 3; ++id)
+      array.markers.push_back(delete_marker(bed, "intruder", static_cast<int>(3 * slot) + id));
 
   Marker floor = base_marker(bed, "floor", 0, Marker::LINE_LIST);
   floor.scale.x = 2.0 * line_width;

@@ -2,11 +2,12 @@
 //
 // One simulation thread owns the Engine. It advances it in short slices of simulated time
 // (to the next /clock tick or output sample), paced against the wall clock by
-// ~real_time_factor, and publishes /clock, ~intruder/state, ~intruder/pose, ~bed_state at exact
-// multiples of their simulated-time periods, ~markers at a wall-clock display rate (only while
-// subscribed) and ~performance once per wall second. Service and dynamic_reconfigure callbacks
-// never touch the engine: they queue a request (mutex) and wait for the simulation thread to
-// apply it between two slices and answer. See docs/ros.md.
+// ~real_time_factor, and publishes /clock, ~intruder/state, ~intruder/pose, ~intruders, the
+// intruders' TF frames and ~bed_state at exact multiples of their simulated-time periods,
+// ~vibration when the engine applies a change, ~markers at a wall-clock display rate (only
+// while subscribed) and ~performance once per wall second. Service, action and
+// dynamic_reconfigure callbacks never touch the engine: they queue a request (mutex) and wait
+// for the simulation thread to apply it between two slices and answer. See docs/ros.md.
 #pragma once
 
 #include <chrono>
@@ -20,13 +21,19 @@
 #include <string>
 #include <thread>
 
+#include "vibrobed/ros/protocol_msgs.hpp"  // first: vibrobed::ProtocolStepMsg (see there)
+
+#include <actionlib/server/simple_action_server.h>
 #include <dynamic_reconfigure/server.h>
 #include <ros/ros.h>
 #include <std_srvs/Empty.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+#include <tf2_ros/transform_broadcaster.h>
 #include <boost/thread/recursive_mutex.hpp>
 
 #include "vibrobed/BedState.h"
 #include "vibrobed/InsertIntruder.h"
+#include "vibrobed/RemoveIntruder.h"
 #include "vibrobed/SetVibration.h"
 #include "vibrobed/VibrationConfig.h"
 #include "vibrobed/core/engine.hpp"
@@ -52,7 +59,7 @@ struct NodeOptions {
   bool wait_for_subscribers = false;  ///< ~wait_for_subscribers: hold t = 0 until recorded
   double wait_for_subscribers_timeout_s = 15.0;
   int wait_for_subscribers_count = 1;  ///< ~wait_for_subscribers_count: per topic, >= 1
-  double shutdown_delay_s = 1.0;  ///< wall time between the last sample and the shutdown
+  double shutdown_delay_s = 1.0;       ///< wall time between the last sample and the shutdown
 };
 
 /// Reads NodeOptions from the private namespace. Throws std::invalid_argument naming the bad
@@ -67,8 +74,12 @@ Scene load_node_scene(const NodeOptions& options);
 struct RequestReply {
   bool success = false;
   std::string message;
-  double applies_from_s = 0.0;  ///< on the node's clock (vibration changes)
-  VibrationChange vibration;    ///< effective values (vibration changes)
+  double applies_from_s = 0.0;   ///< on the node's clock (vibration changes)
+  VibrationChange vibration;     ///< effective values (vibration changes)
+  int id = -1;                   ///< the intruder's id (intruder requests)
+  VibrationState state;          ///< the container after the request (protocol requests)
+  double clock_s = 0.0;          ///< the node's clock when the request was applied
+  std::uint64_t generation = 0;  ///< protocol requests: the protocol's generation (see below)
 };
 
 class BedNode {
@@ -87,7 +98,11 @@ class BedNode {
   /// validates, queues, waits for the simulation thread, returns the effective values.
   /// frequency_hz = 0 keeps f; gamma = amplitude_m = 0 keeps A; negative or non-finite
   /// values, or both gamma and amplitude_m > 0, are refused and change nothing.
-  RequestReply set_vibration(double frequency_hz, double gamma, double amplitude_m);
+  /// horizontal_amplitude_m < 0 and horizontal_frequency_hz <= 0 keep the horizontal
+  /// shaking (Engine::request_horizontal); both parts are checked before either is applied.
+  RequestReply set_vibration(double frequency_hz, double gamma, double amplitude_m,
+                             double horizontal_amplitude_m = -1.0,
+                             double horizontal_frequency_hz = 0.0);
   RequestReply set_real_time_factor(double factor);
 
  private:
@@ -98,12 +113,27 @@ class BedNode {
     Vibration,
     VibrationExact,  // f and Gamma both given (dynamic_reconfigure; Gamma 0 allowed)
     Intruder,
+    RemoveIntruder,
+    StartProtocol,
+    StopProtocol,
     RealTimeFactor
   };
   struct Request {
     RequestKind kind;
-    double a = 0.0, b = 0.0, c = 0.0;
+    double a = 0.0, b = 0.0, c = 0.0, d = -1.0, e = 0.0;
+    IntruderSpec spec;                // Intruder
+    int id = -1;                      // RemoveIntruder
+    std::vector<ProtocolStep> steps;  // StartProtocol
+    std::uint64_t generation = 0;     // StopProtocol: stop only this protocol
     std::promise<RequestReply> reply;
+  };
+  using ProtocolServer = actionlib::SimpleActionServer<RunProtocolAction>;
+  /// What the simulation thread last saw of the container (for the action's feedback).
+  struct VibrationStatus {
+    VibrationState state;
+    double clock_s = 0.0;
+    bool collapsed = false;
+    std::uint64_t generation = 0;  // +1 at every start_protocol and reset
   };
 
   // --- callbacks (ROS spinner threads) ---
@@ -111,11 +141,15 @@ class BedNode {
   bool on_unpause(std_srvs::Empty::Request&, std_srvs::Empty::Response&);
   bool on_reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&);
   bool on_insert_intruder(InsertIntruder::Request& req, InsertIntruder::Response& res);
+  bool on_remove_intruder(RemoveIntruder::Request& req, RemoveIntruder::Response& res);
   bool on_set_vibration(SetVibration::Request& req, SetVibration::Response& res);
+  void on_run_protocol(const RunProtocolGoalConstPtr& goal);
   void on_reconfigure(VibrationConfig& config, std::uint32_t level);
   void on_replay_bed_state(const BedState::ConstPtr& msg);
   void on_replay_timer(const ros::WallTimerEvent&);
   RequestReply submit(RequestKind kind, double a = 0.0, double b = 0.0, double c = 0.0);
+  RequestReply submit(std::unique_ptr<Request> request);
+  VibrationStatus vibration_status();
   void push_config_to_reconfigure(const VibrationChange& change);
 
   // --- simulation thread ---
@@ -127,6 +161,10 @@ class BedNode {
   void advance_slice();
   void publish_due_samples();
   void publish_clock();
+  void publish_intruders();
+  void maybe_publish_vibration(bool force);
+  void update_status();
+  std::vector<std::int32_t> intruder_indices() const;
   void maybe_publish_markers(double wall_now);
   void maybe_publish_performance(double wall_now);
   void anchor_pacing();
@@ -139,9 +177,12 @@ class BedNode {
   Scene scene_;
   std::unique_ptr<Engine> engine_;
 
-  ros::Publisher clock_pub_, markers_pub_, intruder_state_pub_, intruder_pose_pub_, bed_state_pub_,
-      performance_pub_, run_info_pub_;
-  ros::ServiceServer pause_srv_, unpause_srv_, reset_srv_, insert_srv_, vibration_srv_;
+  ros::Publisher clock_pub_, markers_pub_, intruder_state_pub_, intruder_pose_pub_, intruders_pub_,
+      bed_state_pub_, performance_pub_, run_info_pub_, vibration_pub_;
+  ros::ServiceServer pause_srv_, unpause_srv_, reset_srv_, insert_srv_, remove_srv_, vibration_srv_;
+  std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  std::unique_ptr<tf2_ros::StaticTransformBroadcaster> static_tf_broadcaster_;
+  std::unique_ptr<ProtocolServer> protocol_server_;
   ros::Subscriber replay_sub_;
   ros::WallTimer replay_timer_;
   boost::recursive_mutex reconfigure_mutex_;
@@ -172,8 +213,17 @@ class BedNode {
   PerformanceSample perf_before_;
   bool window_disturbed_ = false;  // paused, reset or new target within the ~performance window
   bool warned_slow_ = false;
-  BedState last_bed_;  // for markers while paused after a collapse
+  BedState last_bed_;                                // for markers while paused after a collapse
+  std::vector<std::int32_t> last_intruder_indices_;  // of last_bed_, in id order
+  std::size_t intruder_slots_ = 1;                   // most intruders drawn (marker deletes)
   bool have_last_bed_ = false;
+  std::uint64_t vibration_changes_seen_ = 0;  // engine's vibration().changes last published
+  bool vibration_sent_ = false;
+  std::uint64_t protocol_generation_ = 0;
+
+  // For the action's feedback (guarded by status_mutex_).
+  std::mutex status_mutex_;
+  VibrationStatus status_;
 
   // Replay mode (guarded by replay_mutex_).
   std::mutex replay_mutex_;
