@@ -6,7 +6,8 @@
 //  - ~set_vibration and dynamic_reconfigure change the floor's frequency and amplitude as
 //    measured from ~bed_state within one period, at the floor's mean crossing, with no jump;
 //  - bad requests are refused with a clear status and change nothing;
-//  - ~insert_intruder makes the intruder appear in ~intruder/state and ~markers;
+//  - ~insert_intruder makes the intruder appear in ~intruder/state and ~markers, and a second
+//    one gets its own id;
 //  - ~performance reports the achieved real-time factor and event counts.
 // The tests run in the order written and share one node.
 #include <algorithm>
@@ -427,10 +428,12 @@ TEST(VibrobedNode, InsertIntruderMakesItAppear) {
         return false;
       },
       5.0));
-  // A second one is refused.
+  // A second one is accepted too, with its own id (several intruders: features.test).
+  const int first_id = srv.response.id;
   ASSERT_TRUE(call("/vibrobed/insert_intruder", srv));
-  EXPECT_FALSE(srv.response.success);
-  EXPECT_NE(srv.response.status_message.find("already"), std::string::npos);
+  EXPECT_TRUE(srv.response.success) << srv.response.status_message;
+  EXPECT_GE(first_id, 0);
+  EXPECT_NE(srv.response.id, first_id);
 }
 
 TEST(VibrobedNode, ClockAndStampsWereMonotonicThroughout) {
