@@ -228,6 +228,148 @@ TEST(Converters, MarkersShowGranulesIntruderFloorAndWalls) {
   EXPECT_EQ(find(array2, "granules", 0)->points.size(), 1u);
 }
 
+TEST(Converters, MarkersShowEveryIntruderWithASpokeInFront) {
+  DiskState second = intruder_disk();
+  second.position_m = Vec2(0.01, 0.05);
+  second.radius_m = 4 * kD0;
+  second.theta_rad = 0.0;
+  second.intruder_id = 3;
+  const std::vector<DiskState> disks = {granule(0.005, 0.002), intruder_disk(), second};
+  const BedState bed = make_bed_state(disks, floor_motion(), 0.0, geometry(), to_ros_time(1.0));
+  MarkerOptions options;
+  options.intruder_indices = {1, 2};
+  options.intruder_slots = 4;  // four were drawn before: slots 2 and 3 are deleted
+  const auto array = make_markers(bed, options);
+  EXPECT_EQ(find(array, "granules", 0)->points.size(), 1u);  // one SPHERE_LIST: granules only
+  for (int slot = 0; slot < 2; ++slot) {
+    const auto* body = find(array, "intruder", 3 * slot);
+    const auto* spoke = find(array, "intruder", 3 * slot + 1);
+    ASSERT_NE(body, nullptr);
+    ASSERT_NE(spoke, nullptr);
+    EXPECT_EQ(body->action, visualization_msgs::Marker::ADD);
+    const double r = slot == 0 ? 2.5 * kD0 : 4 * kD0;
+    EXPECT_NEAR(body->scale.x, 2 * r, 1e-8);  // float32 in BedState
+    EXPECT_EQ(spoke->type, visualization_msgs::Marker::LINE_LIST);
+    ASSERT_EQ(spoke->points.size(), 2u);
+    EXPECT_GT(spoke->points[0].z, r + kD0);  // in front of the sphere's top (z = r)
+    EXPECT_GE(spoke->scale.x, 0.1 * r);
+  }
+  EXPECT_NEAR(find(array, "intruder", 4)->points[1].x, 0.01 + 4 * kD0, 1e-8);  // theta 0
+  for (int id = 6; id < 12; ++id) {
+    ASSERT_NE(find(array, "intruder", id), nullptr) << id;
+    EXPECT_EQ(find(array, "intruder", id)->action, visualization_msgs::Marker::DELETE);
+  }
+  EXPECT_EQ(find(array, "intruder", 12), nullptr);
+}
+
+TEST(Converters, IntruderArrayAndTransformsFromTheEngine) {
+  Scene scene = small_scene();
+  scene.intruders.push_back(scene.intruders.front());
+  scene.intruders.back().diameter_ratio = 3;
+  scene.intruders.back().x_d0 = 4.0;
+  Engine engine(scene);
+  engine.advance_to(0.2);
+  const double offset = 5.0;
+  const IntruderArray array = make_intruder_array(engine, offset);
+  EXPECT_EQ(array.header.frame_id, "bed");
+  EXPECT_EQ(array.header.stamp, to_ros_time(offset + 0.2));
+  const auto samples = intruder_samples(engine);
+  ASSERT_EQ(samples.size(), 2u);
+  ASSERT_EQ(array.intruders.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const IntruderState& s = array.intruders[k];
+    EXPECT_TRUE(s.present);
+    EXPECT_EQ(s.id, samples[k].id);
+    EXPECT_EQ(s.header.stamp, array.header.stamp);
+    EXPECT_NEAR(s.inserted_at_s, offset + samples[k].inserted_at_s, 1e-12);
+    EXPECT_DOUBLE_EQ(s.x_m, samples[k].x_m);
+    const auto tf = make_intruder_transform(s);
+    EXPECT_EQ(tf.header.frame_id, "bed");
+    EXPECT_EQ(tf.child_frame_id, "intruder_" + std::to_string(s.id));
+    EXPECT_EQ(tf.header.stamp, s.header.stamp);
+    EXPECT_DOUBLE_EQ(tf.transform.translation.x, s.x_m);
+    EXPECT_DOUBLE_EQ(tf.transform.translation.y, s.y_m);
+    EXPECT_NEAR(2 * std::atan2(tf.transform.rotation.z, tf.transform.rotation.w),
+                std::remainder(s.theta_rad, 2 * kPi), 1e-9);
+  }
+  EXPECT_NE(array.intruders[0].id, array.intruders[1].id);
+  // The first intruder of ~intruder/state is the array's first (lowest id).
+  EXPECT_EQ(make_intruder_state(engine, offset).id, array.intruders[0].id);
+}
+
+TEST(Converters, WorldToBedStandsTheBedUpright) {
+  const auto tf = make_world_to_bed(ros::Time());
+  EXPECT_EQ(tf.header.frame_id, "world");
+  EXPECT_EQ(tf.child_frame_id, "bed");
+  const auto& q = tf.transform.rotation;
+  // R(q) applied to the bed's y axis (0, 1, 0): second column of the rotation matrix.
+  const double x = 2 * (q.x * q.y - q.w * q.z), y = 1 - 2 * (q.x * q.x + q.z * q.z),
+               z = 2 * (q.y * q.z + q.w * q.x);
+  EXPECT_NEAR(x, 0.0, 1e-12);
+  EXPECT_NEAR(y, 0.0, 1e-12);
+  EXPECT_NEAR(z, 1.0, 1e-12);  // bed up = world z
+  // And the bed's x axis (first column) stays world x.
+  EXPECT_NEAR(1 - 2 * (q.y * q.y + q.z * q.z), 1.0, 1e-12);
+}
+
+TEST(Converters, VibrationAndProtocolMessages) {
+  VibrationState v;
+  v.frequency_hz = 12;
+  v.gamma = 3;
+  v.amplitude_m = 0.005;
+  v.horizontal_amplitude_m = 0.001;
+  v.horizontal_frequency_hz = 4;
+  v.ramping = true;
+  v.protocol_step = 1;
+  v.protocol_steps = 3;
+  v.changes = 7;
+  const Vibration m = to_message(v, to_ros_time(2.5));
+  EXPECT_EQ(m.header.stamp, to_ros_time(2.5));
+  EXPECT_EQ(m.frequency_hz, 12);
+  EXPECT_EQ(m.horizontal_amplitude_m, 0.001);
+  EXPECT_EQ(m.horizontal_frequency_hz, 4);
+  EXPECT_TRUE(m.ramping);
+  EXPECT_EQ(m.protocol_step, 1);
+  EXPECT_EQ(m.protocol_steps, 3u);
+  EXPECT_EQ(m.changes, 7u);
+  const RunProtocolFeedback fb = make_protocol_feedback(v, 0.75);
+  EXPECT_EQ(fb.step, 1);
+  EXPECT_EQ(fb.t_s, 0.75);
+  EXPECT_EQ(fb.gamma, 3);
+  EXPECT_EQ(fb.horizontal_amplitude_m, 0.001);
+  EXPECT_TRUE(fb.ramping);
+
+  // Keep values become unset optionals; everything else is passed on (NaN too).
+  ProtocolStepMsg keep;
+  keep.at_s = 0.5;
+  keep.ramp_s = 0.25;
+  keep.frequency_hz = 0.0;
+  keep.gamma = -1.0;
+  keep.amplitude_m = -1.0;
+  keep.horizontal_amplitude_m = -1.0;
+  keep.horizontal_frequency_hz = -2.0;
+  const ProtocolStep k = from_message(keep);
+  EXPECT_EQ(k.at_s, 0.5);
+  EXPECT_EQ(k.ramp_s, 0.25);
+  EXPECT_FALSE(k.frequency_hz || k.gamma || k.amplitude_m || k.horizontal_amplitude_m ||
+               k.horizontal_frequency_hz);
+  ProtocolStepMsg set = keep;
+  set.frequency_hz = 15;
+  set.gamma = 0.0;  // a still floor is a value, not "keep"
+  set.horizontal_amplitude_m = 0.0;
+  set.horizontal_frequency_hz = std::nan("");
+  RunProtocolGoal goal;
+  goal.steps = {keep, set};
+  const auto steps = protocol_from_goal(goal);
+  ASSERT_EQ(steps.size(), 2u);
+  EXPECT_EQ(*steps[1].frequency_hz, 15);
+  EXPECT_EQ(*steps[1].gamma, 0.0);
+  EXPECT_FALSE(steps[1].amplitude_m);
+  EXPECT_EQ(*steps[1].horizontal_amplitude_m, 0.0);
+  ASSERT_TRUE(steps[1].horizontal_frequency_hz);
+  EXPECT_TRUE(std::isnan(*steps[1].horizontal_frequency_hz));
+}
+
 TEST(Converters, SpeedColourScale) {
   const double ref = 0.5;
   const auto slow = speed_colour(0.0, ref);
