@@ -506,7 +506,7 @@ void BedNode::on_run_protocol(const RunProtocolGoalConstPtr& goal) {
   };
   if (goal->steps.empty()) {
     abort(
-        "refused: the goal has no steps (give at least one ProtocolStep; to stop a running "
+        "refused: the goal has no steps (give at least one VibrationStep; to stop a running "
         "protocol, cancel its goal); nothing changed");
     return;
   }

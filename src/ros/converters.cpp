@@ -210,7 +210,7 @@ Vibration to_message(const VibrationState& v, const ros::Time& stamp) {
   return msg;
 }
 
-ProtocolStep from_message(const ProtocolStepMsg& m) {
+ProtocolStep from_message(const VibrationStep& m) {
   ProtocolStep step;
   step.at_s = m.at_s;
   step.ramp_s = m.ramp_s;

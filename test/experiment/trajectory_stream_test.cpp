@@ -27,9 +27,8 @@ using test_support::slurp;
 // The small bed of the experiment tests with its intruder (d_I = 3 d0) inserted at `insert_s`.
 Scene small_scene(double insert_s) {
   Scene s = test_support::small_spec().base;
-  s.intruder.enabled = true;
-  s.intruder.diameter_ratio = 3;
-  s.intruder.insert_time_s = insert_s;
+  s.intruders.at(0).diameter_ratio = 3;  // small_spec's template intruder
+  s.intruders.at(0).insert_time_s = insert_s;
   return s;
 }
 

@@ -340,7 +340,7 @@ TEST(Converters, VibrationAndProtocolMessages) {
   EXPECT_TRUE(fb.ramping);
 
   // Keep values become unset optionals; everything else is passed on (NaN too).
-  ProtocolStepMsg keep;
+  VibrationStep keep;
   keep.at_s = 0.5;
   keep.ramp_s = 0.25;
   keep.frequency_hz = 0.0;
@@ -353,7 +353,7 @@ TEST(Converters, VibrationAndProtocolMessages) {
   EXPECT_EQ(k.ramp_s, 0.25);
   EXPECT_FALSE(k.frequency_hz || k.gamma || k.amplitude_m || k.horizontal_amplitude_m ||
                k.horizontal_frequency_hz);
-  ProtocolStepMsg set = keep;
+  VibrationStep set = keep;
   set.frequency_hz = 15;
   set.gamma = 0.0;  // a still floor is a value, not "keep"
   set.horizontal_amplitude_m = 0.0;

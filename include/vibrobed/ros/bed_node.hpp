@@ -21,7 +21,8 @@
 #include <string>
 #include <thread>
 
-#include "vibrobed/ros/protocol_msgs.hpp"  // first: vibrobed::ProtocolStepMsg (see there)
+#include "vibrobed/RunProtocolAction.h"
+#include "vibrobed/VibrationStep.h"
 
 #include <actionlib/server/simple_action_server.h>
 #include <dynamic_reconfigure/server.h>

@@ -17,7 +17,8 @@
 #include <std_msgs/ColorRGBA.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include "vibrobed/ros/protocol_msgs.hpp"  // first: vibrobed::ProtocolStepMsg (see there)
+#include "vibrobed/RunProtocolAction.h"
+#include "vibrobed/VibrationStep.h"
 
 #include "vibrobed/BedState.h"
 #include "vibrobed/IntruderArray.h"
@@ -92,7 +93,7 @@ Vibration to_message(const VibrationState& state, const ros::Time& stamp);
 /// amplitude_m < 0, horizontal_amplitude_m < 0, horizontal_frequency_hz <= 0) become unset
 /// optionals; everything else is passed on as given (NaN too: Engine::start_protocol checks
 /// the steps and names the bad one).
-ProtocolStep from_message(const ProtocolStepMsg& msg);
+ProtocolStep from_message(const VibrationStep& msg);
 std::vector<ProtocolStep> protocol_from_goal(const RunProtocolGoal& goal);
 /// ~run_protocol feedback: the step last started, t_s from the protocol's start, f, Gamma,
 /// A_x, ramping.

@@ -136,8 +136,8 @@ vibrobed::SetVibration::Response set_vibration(double f, double gamma, double a,
   return srv.response;
 }
 
-vibrobed::ProtocolStep step(double at_s, double f, double gamma, double ramp_s) {
-  vibrobed::ProtocolStep s;
+vibrobed::VibrationStep step(double at_s, double f, double gamma, double ramp_s) {
+  vibrobed::VibrationStep s;
   s.at_s = at_s;
   s.frequency_hz = f;
   s.gamma = gamma;

@@ -1,4 +1,5 @@
-# One step of a vibration protocol (the scene key vibration.protocol, the ~run_protocol goal).
+# One step of a vibration protocol: the ~run_protocol goal's steps (the scene key vibration.protocol
+# and the core's vibrobed::ProtocolStep hold the same fields).
 # A target left at its "keep" value keeps what the floor does when the step starts.
 float64 at_s                     # start, from the protocol's start [s], >= previous at_s + ramp_s
 float64 frequency_hz             # target f [Hz]; <= 0: keep (Gamma is kept when only f changes)
