@@ -20,7 +20,7 @@
        doc="accuracy preset applied before the overrides: accurate, default, fast or realtime (docs/tradeoff.md); none: the scene's values"/>
   <arg name="rviz" default="false" doc="true: start rviz with config/vibrobed.rviz"/>
   <arg name="record" default="false"
-       doc="true: rosbag record of /clock, ~intruder/state, ~bed_state, ~performance, ~run_info and ~vibration into the bag argument (the simulation waits for the recorder)"/>
+       doc="true: rosbag record of /clock, ~intruder/state, ~intruders (every intruder, by id), ~bed_state, ~performance, ~run_info, ~vibration and /tf_static into the bag argument (the simulation waits for the recorder)"/>
   <arg name="bag" default="vibrobed.bag"
        doc="bag file written by record:=true or played by replay:=true; a relative path is relative to ROS_HOME (default ~/.ros)"/>
   <arg name="seed" default="-1" doc="random seed of the initial state; -1: the scene's initial.seed"/>
@@ -66,7 +66,7 @@
     <!-- SIGINT from roslaunch (Ctrl-C) makes rosbag close and index the bag and rename
          NAME.bag.active to NAME.bag; the kill timeout leaves it time to do so. -->
     <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen"
-          args="-O $(arg bag) /clock /$(arg node_name)/intruder/state /$(arg node_name)/bed_state /$(arg node_name)/performance /$(arg node_name)/run_info /$(arg node_name)/vibration"/>
+          args="-O $(arg bag) /clock /$(arg node_name)/intruder/state /$(arg node_name)/bed_state /$(arg node_name)/performance /$(arg node_name)/run_info /$(arg node_name)/vibration /$(arg node_name)/intruders /tf_static"/>
   </group>
 
   <group if="$(arg replay)">

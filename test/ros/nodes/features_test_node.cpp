@@ -430,7 +430,12 @@ TEST(VibrobedFeatures, RunProtocolCompletesWithFeedbackAndResult) {
   }
   EXPECT_TRUE(steps.count(0) && steps.count(1));
   EXPECT_TRUE(ramping) << "the 1 s ramp was never reported";
-  EXPECT_NEAR(log.all.back().frequency_hz, 14.0, 1e-6);
+  // Feedback runs at 20 Hz of wall time, so the last one may precede the ramp's end (the
+  // result above carries the final values); every feedback lies on the way from 11 to 14 Hz.
+  for (const auto& fb : log.all) {
+    EXPECT_GE(fb.frequency_hz, 10.0 - 1e-9);  // the scene's f before the first step
+    EXPECT_LE(fb.frequency_hz, 14.0 + 1e-9);
+  }
   // ~vibration republished with the protocol's values.
   EXPECT_TRUE(wait_until(
       [] {
