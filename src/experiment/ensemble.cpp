@@ -51,11 +51,11 @@ Shard Shard::parse(const std::string& text) {
 namespace {
 Scene trial_scene(const EnsembleSpec& spec, const IntruderType& type) {
   Scene scene = spec.base;
-  // One intruder per trial: the base scene's first entry (or the defaults) with this type.
-  IntruderSpec in = scene.intruders.empty() ? IntruderSpec{} : scene.intruders.front();
-  in.diameter_ratio = type.diameter_ratio;
-  in.mass_ratio = type.mass_ratio;
-  scene.intruders.assign(1, in);
+  // The type grid varies the base scene's first intruder (or the defaults); the scene's other
+  // intruders, if any, stay as it lists them.
+  if (scene.intruders.empty()) scene.intruders.emplace_back();
+  scene.intruders.front().diameter_ratio = type.diameter_ratio;
+  scene.intruders.front().mass_ratio = type.mass_ratio;
   return scene;
 }
 }  // namespace
@@ -95,20 +95,33 @@ TrialRecord run_intruder_trial(const EnsembleSpec& spec, const TrialSpec& trial)
   scene.seed = trial.seed;
   const double duration = spec.effective_duration_s();
   Engine engine(scene);
-  if (!insert_and_wait(engine, duration))
+  // The vibration is recorded from t = 0 at every change (a protocol, horizontal shaking).
+  std::vector<std::pair<double, VibrationState>> vibration;
+  const auto advance = [&](double t) { advance_recording_vibration(engine, t, vibration); };
+  if (!insert_and_wait(engine, duration, 1e-3, advance))
     throw CollapseError("intruder never inserted before the end of the run");
   TrialRecord rec;
   rec.scene_file = spec.scene_file;
   rec.scene_yaml = scene_to_yaml(scene);
   rec.seed = scene.seed;
   rec.inserted_at_s = engine.intruder_inserted_at_s();
+  const auto index = static_cast<std::uint32_t>(trial.index);
   const SampleSchedule schedule(rec.inserted_at_s, duration, 1.0 / scene.intruder_rate_hz);
   rec.samples.reserve(static_cast<std::size_t>(schedule.count()));
-  sample(engine, schedule, [&] {
+  rec.frames.reserve(static_cast<std::size_t>(schedule.count()));
+  for (long k = 0; k < schedule.count(); ++k) {
+    advance(schedule.at(k));
     if (const int sig = interrupt_signal())  // SIGINT/SIGTERM: no file for this trial
       throw Interrupted(sig, "interrupted");
-    rec.samples.push_back(intruder_sample(engine, static_cast<std::uint32_t>(trial.index)));
-  });
+    rec.samples.push_back(intruder_sample(engine, index));
+    IntruderFrame f;
+    f.t_s = engine.time();
+    f.floor_y_m = engine.floor_y(f.t_s);
+    f.floor_vy_mps = engine.floor_vy(f.t_s);
+    f.intruders = intruder_samples(engine, index);
+    rec.frames.push_back(std::move(f));
+  }
+  for (const auto& [t, v] : vibration) rec.vibration.push_back({t, v});
   return rec;
 }
 

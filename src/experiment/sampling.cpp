@@ -75,4 +75,22 @@ std::vector<std::pair<double, bool>> merge_marked(const SampleSchedule& every,
   return merged;
 }
 
+void advance_recording_vibration(Engine& engine, double t_s,
+                                 std::vector<std::pair<double, VibrationState>>& log) {
+  if (log.empty()) log.emplace_back(engine.time(), engine.vibration());
+  if (!(t_s >= engine.time())) {
+    engine.advance_to(t_s);  // its own checks: NaN throws, the past is ignored
+    return;
+  }
+  std::uint64_t changes = log.back().second.changes;
+  while (engine.step(t_s)) {
+    const VibrationState v = engine.vibration();
+    if (v.changes != changes) {
+      changes = v.changes;
+      log.emplace_back(engine.time(), v);
+    }
+  }
+  engine.advance_to(t_s);  // no event left before t_s: sets the clock
+}
+
 }  // namespace vibrobed::experiment

@@ -48,6 +48,13 @@ std::vector<TaggedInstant> merge(std::vector<TaggedInstant> a, const std::vector
 std::vector<std::pair<double, bool>> merge_marked(const SampleSchedule& every,
                                                   const SampleSchedule& marks);
 
+/// Advances `engine` to t_s (>= time()) like Engine::advance_to (the same events in the same
+/// order, so the trajectory is bit for bit the same), and appends one (t, vibration()) to
+/// `log` at the simulated time of every change of vibration().changes on the way. A `log`
+/// that is empty first gets the state at time() (the start).
+void advance_recording_vibration(Engine& engine, double t_s,
+                                 std::vector<std::pair<double, VibrationState>>& log);
+
 /// Advances `engine` to each instant of `schedule` and calls sample() there.
 template <class F>
 void sample(Engine& engine, const SampleSchedule& schedule, F&& sample) {

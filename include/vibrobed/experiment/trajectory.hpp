@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,21 +21,60 @@ namespace vibrobed::experiment {
 using vibrobed::intruder_sample;
 using vibrobed::IntruderSample;
 
-/// One trial as stored: what made it and the intruder's samples in time order.
-struct TrialRecord {
-  std::string scene_file;      ///< the base scene's file, as given
-  std::string scene_yaml;      ///< the effective scene (io::scene_to_yaml)
-  std::uint64_t seed = 0;      ///< the trial's engine seed
-  double inserted_at_s = 0.0;  ///< stamp of the run description
-  std::vector<IntruderSample> samples;
+/// Every intruder present at one sampling instant (bag: one ~intruders message), with the
+/// floor there. floor_* are NaN when not recorded (the H5MD writer then uses the scene's
+/// sinusoid).
+struct IntruderFrame {
+  double t_s = 0.0;
+  double floor_y_m = std::numeric_limits<double>::quiet_NaN();
+  double floor_vy_mps = std::numeric_limits<double>::quiet_NaN();
+  std::vector<IntruderSample> intruders;  ///< by id, present ones only
 };
 
+/// What the container does from t_s on (bag: one ~vibration message): recorded at the start
+/// and at every change of Engine::vibration().changes, stamped with the change's sim time.
+struct VibrationRecord {
+  double t_s = 0.0;
+  VibrationState state;
+};
+
+/// One trial as stored: what made it and the intruders' samples in time order.
+struct TrialRecord {
+  std::string scene_file;               ///< the base scene's file, as given
+  std::string scene_yaml;               ///< the effective scene (io::scene_to_yaml)
+  std::uint64_t seed = 0;               ///< the trial's engine seed
+  double inserted_at_s = 0.0;           ///< stamp of the run description (the first intruder's)
+  std::vector<IntruderSample> samples;  ///< the first intruder (~intruder/state)
+  /// Every intruder at every instant (~intruders); empty: one frame per sample of `samples`
+  /// (trial_frames()).
+  std::vector<IntruderFrame> frames;
+  std::vector<VibrationRecord> vibration;  ///< ~vibration; may be empty (then not written)
+};
+
+/// trial.frames, or when empty one frame per sample (the present ones as its one intruder).
+inline std::vector<IntruderFrame> trial_frames(const TrialRecord& trial) {
+  if (!trial.frames.empty()) return trial.frames;
+  std::vector<IntruderFrame> out;
+  out.reserve(trial.samples.size());
+  for (const IntruderSample& s : trial.samples) {
+    IntruderFrame f;
+    f.t_s = s.t_s;
+    if (s.present) f.intruders.push_back(s);
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
 /// What a reader finds in one file. A node's recording may hold several insertions (after
-/// resets) and samples with present = false.
+/// resets). `samples` holds every intruder's samples (from ~intruders when the file has it,
+/// else ~intruder/state: files written before several intruders), each with its id, in time
+/// order; an instant with no intruder present gives one sample with present = false.
 struct TrajectoryFile {
   bool has_scene = false;
   std::string scene_yaml;  ///< the first run description's scene
   std::vector<IntruderSample> samples;
+  /// The recorded ~vibration, in time order; empty in files written before it existed.
+  std::vector<VibrationRecord> vibration;
 };
 
 /// Writes one trial per file, atomically: after write() returns, `path` is complete; when it
