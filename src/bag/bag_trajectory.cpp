@@ -4,12 +4,15 @@
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 
+#include <algorithm>
 #include <mutex>
 #include <set>
 #include <stdexcept>
 
+#include "vibrobed/IntruderArray.h"
 #include "vibrobed/IntruderState.h"
 #include "vibrobed/RunInfo.h"
+#include "vibrobed/Vibration.h"
 #include "vibrobed/experiment/io_fault.hpp"
 #include "vibrobed/ros/converters.hpp"
 
@@ -18,6 +21,49 @@ namespace fs = std::filesystem;
 namespace vibrobed::bag {
 
 namespace {
+
+constexpr const char* kIntruderStateTopic = "/vibrobed/intruder/state";
+constexpr const char* kIntrudersTopic = "/vibrobed/intruders";
+constexpr const char* kVibrationTopic = "/vibrobed/vibration";
+
+// The node's ~vibration message of a recorded state (stamped with its simulated time).
+vibrobed::Vibration to_vibration_message(const experiment::VibrationRecord& r) {
+  vibrobed::Vibration m;
+  m.header.stamp = to_ros_time(r.t_s);
+  m.header.frame_id = kBedFrame;
+  m.frequency_hz = r.state.frequency_hz;
+  m.gamma = r.state.gamma;
+  m.amplitude_m = r.state.amplitude_m;
+  m.horizontal_amplitude_m = r.state.horizontal_amplitude_m;
+  m.horizontal_frequency_hz = r.state.horizontal_frequency_hz;
+  m.ramping = r.state.ramping;
+  m.protocol_step = r.state.protocol_step;
+  m.protocol_steps = static_cast<std::uint32_t>(r.state.protocol_steps);
+  m.changes = r.state.changes;
+  return m;
+}
+
+experiment::VibrationRecord from_vibration_message(const vibrobed::Vibration& m) {
+  experiment::VibrationRecord r;
+  r.t_s = m.header.stamp.toSec();
+  r.state.frequency_hz = m.frequency_hz;
+  r.state.gamma = m.gamma;
+  r.state.amplitude_m = m.amplitude_m;
+  r.state.horizontal_amplitude_m = m.horizontal_amplitude_m;
+  r.state.horizontal_frequency_hz = m.horizontal_frequency_hz;
+  r.state.ramping = m.ramping;
+  r.state.protocol_step = m.protocol_step;
+  r.state.protocol_steps = m.protocol_steps;
+  r.state.protocol_done = !m.ramping && (m.protocol_steps == 0 ||
+                                         m.protocol_step + 1 >= static_cast<int>(m.protocol_steps));
+  r.state.changes = m.changes;
+  return r;
+}
+
+// rosbag refuses record times below ros::TIME_MIN (1 ns); the header keeps the exact stamp.
+ros::Time record_time(const ros::Time& stamp) {
+  return stamp < ros::TIME_MIN ? ros::TIME_MIN : stamp;
+}
 
 // rosbag loads its encryptor plugin through class_loader on every open, which is not
 // thread-safe: bags are opened and closed one at a time, the whole life of a Bag under it.
@@ -42,9 +88,21 @@ class BagWriter : public experiment::TrajectoryWriter {
         const ros::Time t_ins = to_ros_time(trial.inserted_at_s);
         bag->write("/vibrobed/run_info", t_ins,
                    make_run_info(trial.scene_file, trial.scene_yaml, trial.seed, t_ins));
+        // ~vibration first at each instant: its state applies from its stamp on.
+        for (const experiment::VibrationRecord& v : trial.vibration) {
+          const vibrobed::Vibration msg = to_vibration_message(v);
+          bag->write(kVibrationTopic, record_time(msg.header.stamp), msg);
+        }
         for (const IntruderSample& s : trial.samples) {
           const IntruderState msg = to_message(s);
-          bag->write("/vibrobed/intruder/state", msg.header.stamp, msg);
+          bag->write(kIntruderStateTopic, record_time(msg.header.stamp), msg);
+        }
+        for (const experiment::IntruderFrame& f : experiment::trial_frames(trial)) {
+          vibrobed::IntruderArray msg;
+          msg.header.stamp = to_ros_time(f.t_s);
+          msg.header.frame_id = kBedFrame;
+          for (const IntruderSample& s : f.intruders) msg.intruders.push_back(to_message(s));
+          bag->write(kIntrudersTopic, record_time(msg.header.stamp), msg);
         }
         bag->close();
         experiment::fsync_file(tmp);
@@ -96,6 +154,31 @@ class BagReader : public experiment::TrajectoryReader {
           }
         }
       }
+      {
+        rosbag::View vibration(bag, rosbag::TypeQuery("vibrobed/Vibration"));
+        for (const rosbag::MessageInstance& m : vibration)
+          if (const auto v = m.instantiate<vibrobed::Vibration>())
+            out.vibration.push_back(from_vibration_message(*v));
+        std::stable_sort(out.vibration.begin(), out.vibration.end(),
+                         [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
+      }
+      // Every intruder from ~intruders when the bag has it (its first intruder is also on
+      // ~intruder/state: not read twice), else the single intruder of older bags.
+      rosbag::View arrays(bag, rosbag::TypeQuery("vibrobed/IntruderArray"));
+      if (arrays.size() > 0) {
+        for (const rosbag::MessageInstance& m : arrays) {
+          const auto a = m.instantiate<vibrobed::IntruderArray>();
+          if (!a) continue;
+          if (a->intruders.empty()) {
+            IntruderSample none;
+            none.t_s = a->header.stamp.toSec();
+            out.samples.push_back(none);
+          }
+          for (const IntruderState& s : a->intruders) out.samples.push_back(from_message(s));
+        }
+        bag.close();
+        return out;
+      }
       rosbag::View view(bag, rosbag::TypeQuery("vibrobed/IntruderState"));
       if (view.size() == 0) {
         rosbag::View all(bag);
@@ -104,8 +187,9 @@ class BagReader : public experiment::TrajectoryReader {
           topics.insert(c->topic + " (" + c->datatype + ")");
         std::string list;
         for (const std::string& t : topics) list += (list.empty() ? "" : ", ") + t;
-        throw std::runtime_error(fmt::format("{}: no vibrobed/IntruderState messages (topics: {})",
-                                             path.string(), list.empty() ? "none" : list));
+        throw std::runtime_error(fmt::format(
+            "{}: no vibrobed/IntruderState messages and no vibrobed/IntruderArray (topics: {})",
+            path.string(), list.empty() ? "none" : list));
       }
       for (const rosbag::MessageInstance& m : view)
         if (const auto s = m.instantiate<vibrobed::IntruderState>())
