@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <system_error>
+#include <tuple>
 #include <vector>
 
 #include "vibrobed/io/scene_loader.hpp"
@@ -199,10 +200,15 @@ struct H5mdTrialWriter::Impl {
   std::vector<double> times;
   std::int64_t next_step = 0;
   double amplitude_m = 0.0, omega_radps = 0.0;
-  // Written at commit from the first present sample (the engine's own ratios), else the scene's.
-  double diameter_ratio = 0.0, mass_ratio = 0.0;
+  // One column per intruder of the scene's list (ids 0 .. K-1; at least one). The ratios are
+  // written at commit from the column's first present sample (the engine's own ratios), else
+  // the scene's; inserted_at_s from that sample, else -1 (never inserted).
+  std::vector<std::int64_t> ids;
+  std::vector<double> diameter_ratio, mass_ratio, inserted_at_s;
+  std::vector<bool> have_present;
+  std::vector<VibrationRecord> vibration;
   std::uint32_t trial = 0;
-  bool have_present = false;
+  bool have_trial = false;
   bool committed = false;
 
   void flush() {
@@ -210,7 +216,64 @@ struct H5mdTrialWriter::Impl {
     steps.clear();
     times.clear();
   }
+
+  std::size_t column(const IntruderSample& s) const {
+    for (std::size_t k = 0; k < ids.size(); ++k)
+      if (ids[k] == s.id) return k;
+    if (ids.size() == 1) return 0;  // a single intruder whatever its id says
+    throw std::runtime_error(
+        fmt::format("intruder id {} is not one of the scene's {} intruders (ids 0 to {})", s.id,
+                    ids.size(), ids.size() - 1));
+  }
+
+  void append_frame(const IntruderFrame& f);
 };
+
+void H5mdTrialWriter::Impl::append_frame(const IntruderFrame& f) {
+  const std::size_t K = ids.size();
+  std::vector<const IntruderSample*> at(K, nullptr);
+  for (const IntruderSample& s : f.intruders) {
+    if (!s.present) continue;
+    const std::size_t k = column(s);
+    if (at[k] != nullptr)
+      throw std::runtime_error(
+          fmt::format("two samples of intruder id {} at t = {} s", ids[k], f.t_s));
+    at[k] = &s;
+  }
+  steps.push_back(next_step++);
+  times.push_back(f.t_s);
+  const auto put = [&](std::size_t i, std::initializer_list<double> v) {
+    series[i].buffer.insert(series[i].buffer.end(), v);
+  };
+  for (std::size_t k = 0; k < K; ++k) {
+    static const IntruderSample kAbsent;
+    const IntruderSample& s = at[k] != nullptr ? *at[k] : kAbsent;
+    if (at[k] != nullptr && !have_present[k]) {
+      have_present[k] = true;
+      diameter_ratio[k] = s.diameter_ratio;
+      mass_ratio[k] = s.mass_ratio;
+      inserted_at_s[k] = s.inserted_at_s;
+    }
+    if (at[k] != nullptr && !have_trial) {
+      have_trial = true;
+      trial = s.trial;
+    }
+    put(0, {s.x_m, s.y_m});
+    put(1, {s.vx_mps, s.vy_mps});
+    put(2, {s.theta_rad});
+    put(3, {s.omega_radps});
+    put(4, {s.x_unwrapped_m});
+    put(5, {s.bottom_height_m});
+    put(6, {at[k] != nullptr ? 1.0 : 0.0});
+  }
+  // The floor as recorded, else y_f = -A cos(2 pi f t), the scene's floor (core/floor_motion.hpp
+  // with phase 0 at t = 0).
+  put(7, {std::isfinite(f.floor_y_m) ? f.floor_y_m : -amplitude_m * std::cos(omega_radps * f.t_s)});
+  put(8,
+      {std::isfinite(f.floor_vy_mps) ? f.floor_vy_mps
+                                     : amplitude_m * omega_radps * std::sin(omega_radps * f.t_s)});
+  if (steps.size() >= kChunkFrames) flush();
+}
 
 H5mdTrialWriter::H5mdTrialWriter(const fs::path& path, const TrialRecord& header)
     : impl_(std::make_unique<Impl>()) {
@@ -251,16 +314,23 @@ H5mdTrialWriter::H5mdTrialWriter(const fs::path& path, const TrialRecord& header
       const double edges[2] = {scene.width_m(), scene.ceiling_m()};
       write_fixed(box.get(), "edges", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {2}, edges);
     }
-    const IntruderSpec in = scene.intruders.empty() ? IntruderSpec{} : scene.intruders.front();
-    w.diameter_ratio = in.diameter_ratio;
-    w.mass_ratio = in.mass_ratio;
-    w.series.emplace_back(g, "position", std::vector<hsize_t>{1, 2});
-    w.series.emplace_back(g, "velocity", std::vector<hsize_t>{1, 2});
-    w.series.emplace_back(g, "angle", std::vector<hsize_t>{1});
-    w.series.emplace_back(g, "angular_velocity", std::vector<hsize_t>{1});
-    w.series.emplace_back(g, "x_unwrapped", std::vector<hsize_t>{1});
-    w.series.emplace_back(g, "bottom_height", std::vector<hsize_t>{1});
-    w.series.emplace_back(g, "present", std::vector<hsize_t>{1});
+    const std::vector<IntruderSpec> list =
+        scene.intruders.empty() ? std::vector<IntruderSpec>(1) : scene.intruders;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      w.ids.push_back(static_cast<std::int64_t>(k));  // Engine ids: the scene's list in order
+      w.diameter_ratio.push_back(list[k].diameter_ratio);
+      w.mass_ratio.push_back(list[k].mass_ratio);
+      w.inserted_at_s.push_back(-1.0);
+      w.have_present.push_back(false);
+    }
+    const hsize_t K = w.ids.size();
+    w.series.emplace_back(g, "position", std::vector<hsize_t>{K, 2});
+    w.series.emplace_back(g, "velocity", std::vector<hsize_t>{K, 2});
+    w.series.emplace_back(g, "angle", std::vector<hsize_t>{K});
+    w.series.emplace_back(g, "angular_velocity", std::vector<hsize_t>{K});
+    w.series.emplace_back(g, "x_unwrapped", std::vector<hsize_t>{K});
+    w.series.emplace_back(g, "bottom_height", std::vector<hsize_t>{K});
+    w.series.emplace_back(g, "present", std::vector<hsize_t>{K});
     w.observables = make_group(f, "observables");
     w.floor_group = make_group(w.observables.get(), "floor");
     w.series.emplace_back(w.floor_group.get(), "position", std::vector<hsize_t>{});
@@ -301,35 +371,31 @@ H5mdTrialWriter::~H5mdTrialWriter() {
 }
 
 void H5mdTrialWriter::append(const IntruderSample& s) {
+  IntruderFrame f;
+  f.t_s = s.t_s;
+  if (s.present) f.intruders.push_back(s);
+  {
+    const std::lock_guard<std::mutex> lock(h5_mutex());
+    if (!impl_->have_trial && !s.present && impl_->next_step == 0) impl_->trial = s.trial;
+  }
+  append(f);
+}
+
+void H5mdTrialWriter::append(const IntruderFrame& frame) {
   const std::lock_guard<std::mutex> lock(h5_mutex());
   Impl& w = *impl_;
   if (w.committed) throw std::logic_error("H5mdTrialWriter::append after commit");
-  if (w.next_step == 0) w.trial = s.trial;
-  if (s.present && !w.have_present) {
-    w.have_present = true;
-    w.diameter_ratio = s.diameter_ratio;
-    w.mass_ratio = s.mass_ratio;
-  }
-  w.steps.push_back(w.next_step++);
-  w.times.push_back(s.t_s);
-  const auto put = [&](std::size_t i, std::initializer_list<double> v) {
-    w.series[i].buffer.insert(w.series[i].buffer.end(), v);
-  };
-  put(0, {s.x_m, s.y_m});
-  put(1, {s.vx_mps, s.vy_mps});
-  put(2, {s.theta_rad});
-  put(3, {s.omega_radps});
-  put(4, {s.x_unwrapped_m});
-  put(5, {s.bottom_height_m});
-  put(6, {s.present ? 1.0 : 0.0});
-  // y_f = -A cos(2 pi f t), the floor of core/floor_motion.hpp with phase 0 at t = 0.
-  put(7, {-w.amplitude_m * std::cos(w.omega_radps * s.t_s)});
-  put(8, {w.amplitude_m * w.omega_radps * std::sin(w.omega_radps * s.t_s)});
   try {
-    if (w.steps.size() >= kChunkFrames) w.flush();
+    w.append_frame(frame);
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(w.tmp.string() + ": " + e.what());
   }
+}
+
+void H5mdTrialWriter::append(const VibrationRecord& change) {
+  const std::lock_guard<std::mutex> lock(h5_mutex());
+  if (impl_->committed) throw std::logic_error("H5mdTrialWriter::append after commit");
+  impl_->vibration.push_back(change);
 }
 
 void H5mdTrialWriter::commit() {
@@ -338,10 +404,39 @@ void H5mdTrialWriter::commit() {
   try {
     w.flush();
     const hid_t g = w.intruders.get();
-    const std::int64_t id = 0;
-    write_fixed(g, "id", H5T_STD_I64LE, H5T_NATIVE_INT64, {1}, &id);
-    write_fixed(g, "diameter_ratio", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {1}, &w.diameter_ratio);
-    write_fixed(g, "mass_ratio", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {1}, &w.mass_ratio);
+    const hsize_t K = w.ids.size();
+    write_fixed(g, "id", H5T_STD_I64LE, H5T_NATIVE_INT64, {K}, w.ids.data());
+    write_fixed(g, "diameter_ratio", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {K},
+                w.diameter_ratio.data());
+    write_fixed(g, "mass_ratio", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {K}, w.mass_ratio.data());
+    write_fixed(g, "inserted_at_s", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {K}, w.inserted_at_s.data());
+    if (!w.vibration.empty()) {
+      // /observables/vibration/<field>: step = the change counter, time = its stamp.
+      Hid vib = make_group(w.observables.get(), "vibration");
+      std::vector<std::int64_t> steps;
+      std::vector<double> times;
+      for (const VibrationRecord& r : w.vibration) {
+        steps.push_back(static_cast<std::int64_t>(r.state.changes));
+        times.push_back(r.t_s);
+      }
+      const auto element = [&](const char* name, auto get) {
+        Series el(vib.get(), name, {});
+        for (const VibrationRecord& r : w.vibration)
+          el.buffer.push_back(static_cast<double>(get(r.state)));
+        el.flush(steps, times);
+      };
+      element("frequency", [](const VibrationState& v) { return v.frequency_hz; });
+      element("gamma", [](const VibrationState& v) { return v.gamma; });
+      element("amplitude", [](const VibrationState& v) { return v.amplitude_m; });
+      element("horizontal_amplitude",
+              [](const VibrationState& v) { return v.horizontal_amplitude_m; });
+      element("horizontal_frequency",
+              [](const VibrationState& v) { return v.horizontal_frequency_hz; });
+      element("ramping", [](const VibrationState& v) { return v.ramping ? 1.0 : 0.0; });
+      element("protocol_step", [](const VibrationState& v) { return v.protocol_step; });
+      element("protocol_steps", [](const VibrationState& v) { return v.protocol_steps; });
+      element("protocol_done", [](const VibrationState& v) { return v.protocol_done ? 1.0 : 0.0; });
+    }
     {
       Hid v(H5Gopen2(w.file.get(), "parameters/vibrobed", H5P_DEFAULT), H5Gclose,
             "H5Gopen2 parameters/vibrobed");
@@ -367,7 +462,12 @@ class H5mdWriter : public TrajectoryWriter {
  public:
   void write(const fs::path& path, const TrialRecord& trial) override {
     H5mdTrialWriter w(path, trial);
-    for (const IntruderSample& s : trial.samples) w.append(s);
+    for (const VibrationRecord& v : trial.vibration) w.append(v);
+    if (trial.frames.empty()) {
+      for (const IntruderSample& s : trial.samples) w.append(s);
+    } else {
+      for (const IntruderFrame& f : trial.frames) w.append(f);
+    }
     w.commit();
   }
 };
@@ -413,6 +513,58 @@ std::vector<double> read_values(hid_t parent, const std::string& element, std::s
   return out;
 }
 
+/// /observables/vibration, when the file has it.
+void read_vibration(hid_t file, std::vector<VibrationRecord>& out) {
+  if (H5Lexists(file, "observables", H5P_DEFAULT) <= 0 ||
+      H5Lexists(file, "observables/vibration", H5P_DEFAULT) <= 0)
+    return;
+  Hid vib(H5Gopen2(file, "observables/vibration", H5P_DEFAULT), H5Gclose,
+          "cannot open /observables/vibration");
+  hsize_t n = 0, m = 0;
+  const std::vector<double> f = read_values(vib.get(), "frequency", 1, n);
+  std::vector<double> time(n);
+  std::vector<std::int64_t> step(n);
+  for (auto [name, type, data] :
+       {std::tuple<const char*, hid_t, void*>{"frequency/time", H5T_NATIVE_DOUBLE, time.data()},
+        std::tuple<const char*, hid_t, void*>{"frequency/step", H5T_NATIVE_INT64, step.data()}}) {
+    Hid ds(H5Dopen2(vib.get(), name, H5P_DEFAULT), H5Dclose,
+           std::string("no dataset observables/vibration/") + name);
+    Hid space(H5Dget_space(ds.get()), H5Sclose, "H5Dget_space");
+    if (static_cast<hsize_t>(H5Sget_simple_extent_npoints(space.get())) != n)
+      throw std::runtime_error(
+          fmt::format("observables/vibration/{}: not {} entries like its value", name, n));
+    if (n > 0)
+      check(H5Dread(ds.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+            std::string("cannot read observables/vibration/") + name);
+  }
+  const auto element = [&](const char* name) {
+    std::vector<double> v = read_values(vib.get(), name, 1, m);
+    if (m != n)
+      throw std::runtime_error(
+          fmt::format("observables/vibration/{}: {} entries, frequency has {}", name, m, n));
+    return v;
+  };
+  const auto gamma = element("gamma"), amplitude = element("amplitude");
+  const auto ax = element("horizontal_amplitude"), fx = element("horizontal_frequency");
+  const auto ramping = element("ramping"), step_k = element("protocol_step");
+  const auto steps = element("protocol_steps"), done = element("protocol_done");
+  for (std::size_t i = 0; i < n; ++i) {
+    VibrationRecord r;
+    r.t_s = time[i];
+    r.state.frequency_hz = f[i];
+    r.state.gamma = gamma[i];
+    r.state.amplitude_m = amplitude[i];
+    r.state.horizontal_amplitude_m = ax[i];
+    r.state.horizontal_frequency_hz = fx[i];
+    r.state.ramping = ramping[i] != 0.0;
+    r.state.protocol_step = static_cast<int>(step_k[i]);
+    r.state.protocol_steps = static_cast<std::size_t>(steps[i]);
+    r.state.protocol_done = done[i] != 0.0;
+    r.state.changes = static_cast<std::uint64_t>(step[i]);
+    out.push_back(r);
+  }
+}
+
 class H5mdReader : public TrajectoryReader {
  public:
   TrajectoryFile read(const fs::path& path) override {
@@ -451,13 +603,31 @@ class H5mdReader : public TrajectoryReader {
         read_scalar_attr<double>(params.get(), "inserted_at_s", H5T_NATIVE_DOUBLE);
     Hid g(H5Gopen2(file.get(), "particles/intruders", H5P_DEFAULT), H5Gclose,
           "no /particles/intruders group");
-    double d_ratio = 0.0, m_ratio = 0.0;
-    for (auto [name, target] : {std::pair<const char*, double*>{"diameter_ratio", &d_ratio},
-                                std::pair<const char*, double*>{"mass_ratio", &m_ratio}}) {
+    // One column per intruder: id, ratios, insertion time ([K]; files of one intruder written
+    // before several existed have no inserted_at_s dataset: the parameters' attribute).
+    const auto fixed = [&](const char* name, bool required) {
+      std::vector<double> v;
+      if (!required && H5Lexists(g.get(), name, H5P_DEFAULT) <= 0) return v;
       Hid ds(H5Dopen2(g.get(), name, H5P_DEFAULT), H5Dclose, std::string("no dataset ") + name);
-      check(H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, target),
+      Hid space(H5Dget_space(ds.get()), H5Sclose, "H5Dget_space");
+      const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+      if (n < 1) throw std::runtime_error(std::string(name) + ": empty");
+      v.resize(static_cast<std::size_t>(n));
+      check(H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
             std::string("cannot read ") + name);
-    }
+      return v;
+    };
+    const std::vector<double> d_ratio = fixed("diameter_ratio", true);
+    const std::vector<double> m_ratio = fixed("mass_ratio", true);
+    std::vector<double> ids = fixed("id", false), inserted_k = fixed("inserted_at_s", false);
+    const std::size_t K = d_ratio.size();
+    if (ids.empty()) ids.assign(K, 0.0);
+    if (inserted_k.empty()) inserted_k.assign(K, inserted);
+    if (m_ratio.size() != K || ids.size() != K || inserted_k.size() != K)
+      throw std::runtime_error(fmt::format(
+          "/particles/intruders: id, diameter_ratio, mass_ratio and inserted_at_s have {}, {}, {} "
+          "and {} entries",
+          ids.size(), K, m_ratio.size(), inserted_k.size()));
     hsize_t frames = 0, f = 0;
     std::vector<double> time;
     {
@@ -476,30 +646,44 @@ class H5mdReader : public TrajectoryReader {
             fmt::format("{}: {} frames, position/time has {}", name, f, frames));
       return v;
     };
-    const auto pos = series("position", 2), vel = series("velocity", 2);
-    const auto angle = series("angle", 1), omega = series("angular_velocity", 1);
-    const auto xu = series("x_unwrapped", 1), bottom = series("bottom_height", 1);
-    const auto present = series("present", 1);
+    const auto pos = series("position", 2 * K), vel = series("velocity", 2 * K);
+    const auto angle = series("angle", K), omega = series("angular_velocity", K);
+    const auto xu = series("x_unwrapped", K), bottom = series("bottom_height", K);
+    const auto present = series("present", K);
     if (frames == 0) throw std::runtime_error("no intruder samples");
-    out.samples.resize(frames);
+    out.samples.reserve(frames);
     for (std::size_t i = 0; i < frames; ++i) {
-      IntruderSample& s = out.samples[i];
-      s.t_s = time[i];
-      s.trial = trial;
-      s.present = present[i] != 0.0;
-      if (!s.present) continue;
-      s.x_m = pos[2 * i];
-      s.y_m = pos[2 * i + 1];
-      s.vx_mps = vel[2 * i];
-      s.vy_mps = vel[2 * i + 1];
-      s.theta_rad = angle[i];
-      s.omega_radps = omega[i];
-      s.x_unwrapped_m = xu[i];
-      s.bottom_height_m = bottom[i];
-      s.diameter_ratio = d_ratio;
-      s.mass_ratio = m_ratio;
-      s.inserted_at_s = inserted;
+      bool any = false;
+      for (std::size_t k = 0; k < K; ++k) {
+        const std::size_t j = i * K + k;
+        if (present[j] == 0.0) continue;
+        any = true;
+        IntruderSample s;
+        s.t_s = time[i];
+        s.trial = trial;
+        s.present = true;
+        s.id = static_cast<std::int32_t>(ids[k]);
+        s.x_m = pos[2 * j];
+        s.y_m = pos[2 * j + 1];
+        s.vx_mps = vel[2 * j];
+        s.vy_mps = vel[2 * j + 1];
+        s.theta_rad = angle[j];
+        s.omega_radps = omega[j];
+        s.x_unwrapped_m = xu[j];
+        s.bottom_height_m = bottom[j];
+        s.diameter_ratio = d_ratio[k];
+        s.mass_ratio = m_ratio[k];
+        s.inserted_at_s = inserted_k[k];
+        out.samples.push_back(s);
+      }
+      if (!any) {  // nobody present: one empty sample keeps the instant
+        IntruderSample s;
+        s.t_s = time[i];
+        s.trial = trial;
+        out.samples.push_back(s);
+      }
     }
+    read_vibration(file.get(), out.vibration);
     return out;
   }
 };
