@@ -134,6 +134,79 @@ void write_diffusion_csv(std::ostream& os, const std::vector<DiffusionRow>& rows
   }
 }
 
+namespace {
+void check_key(const std::vector<double>& key, const std::vector<std::string>& names) {
+  if (key.size() != names.size())
+    throw std::invalid_argument("csv: a row has " + std::to_string(key.size()) +
+                                " key values for " + std::to_string(names.size()) + " key columns");
+}
+}  // namespace
+
+void write_keyed_msd_csv(std::ostream& os, const std::string& kind, const std::string& description,
+                         const std::vector<std::string>& key_names,
+                         const std::vector<KeyedMsdRecord>& records, double container_width_m) {
+  for (const std::string& n : key_names) check_field(n, "column name");
+  preamble(os, kind.c_str(), description.c_str());
+  meta(os, "container_width_m", container_width_m);
+  {
+    Row header(os);
+    for (const std::string& n : key_names) header << n;
+    header << "mass_ratio"
+           << "diameter_ratio"
+           << "t_s"
+           << "msd_m2"
+           << "msd_stderr_m2"
+           << "count";
+  }
+  for (const KeyedMsdRecord& k : records) {
+    check_key(k.key, key_names);
+    const MsdCurve& c = k.record.curve;
+    for (std::size_t n = 0; n < c.t_s.size(); ++n) {
+      Row row(os);
+      for (double v : k.key) row << v;
+      row << k.record.mass_ratio << k.record.diameter_ratio << c.t_s[n] << c.msd_m2[n]
+          << c.stderr_m2[n] << c.count[n];
+    }
+  }
+}
+
+void write_keyed_diffusion_csv(std::ostream& os, const std::string& kind,
+                               const std::string& description,
+                               const std::vector<std::string>& key_names,
+                               const std::vector<KeyedDiffusionRow>& rows,
+                               double granule_diameter_m, double container_width_m) {
+  for (const std::string& n : key_names) check_field(n, "column name");
+  preamble(os, kind.c_str(), description.c_str());
+  meta(os, "granule_diameter_m", granule_diameter_m);
+  meta(os, "container_width_m", container_width_m);
+  {
+    Row header(os);
+    for (const std::string& n : key_names) header << n;
+    header << "mass_ratio"
+           << "diameter_ratio"
+           << "trials"
+           << "D_m2ps"
+           << "D_stderr_m2ps"
+           << "D_fit_stderr_m2ps"
+           << "intercept_m2"
+           << "r_squared"
+           << "fit_t_start_s"
+           << "fit_t_end_s"
+           << "mean_bottom_height_m"
+           << "bottom_height_stderr_m";
+  }
+  for (const KeyedDiffusionRow& k : rows) {
+    check_key(k.key, key_names);
+    const DiffusionRow& r = k.row;
+    const DiffusionFit& f = r.fit;
+    Row row(os);
+    for (double v : k.key) row << v;
+    row << r.mass_ratio << r.diameter_ratio << f.trials << f.D_m2ps << f.D_bootstrap_stderr_m2ps
+        << f.D_fit_stderr_m2ps << f.intercept_m2 << f.r_squared << f.t_start_s << f.t_end_s
+        << r.mean_bottom_height_m << r.bottom_height_stderr_m;
+  }
+}
+
 void write_fit_csv(std::ostream& os, const std::vector<FitRow>& rows) {
   for (const FitRow& r : rows) check_field(r.label, "label");
   preamble(os, "fit",

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -51,15 +52,89 @@ constexpr double kPaperK_cm2ps = 19.1, kPaperKErr_cm2ps = 2.8;
 constexpr double kPaperAlpha = -0.74, kPaperAlphaErr = 0.07;
 constexpr double kPaperBeta = 0.37, kPaperBetaErr = 0.06;
 
-// One trial: a bag file, the trial field and the insertion time (a node bag may hold several
-// insertions after resets).
-using TrialKey = std::tuple<std::string, std::uint32_t, std::int64_t>;
+// One trial of one intruder: a file, the trial field, the intruder's id and its insertion
+// time (a node bag may hold several insertions after resets).
+using TrialKey = std::tuple<std::string, std::uint32_t, std::int32_t, std::int64_t>;
 
 struct TrialData {
   double mass_ratio = 0.0, diameter_ratio = 0.0;
+  std::int32_t id = 0;
   std::vector<double> t_s, x_m, bottom_m;
-  double max_top_m = -1e300;  // highest point of the intruder over the trial
+  std::vector<double> t_abs_s;  // simulated time of each sample (segments)
+  double max_top_m = -1e300;    // highest point of the intruder over the trial
 };
+
+// A protocol segment of one file: a maximal interval [t_start, t_end) over which the recorded
+// vibration (f, Gamma, A, A_x, f_x, ramping) is constant.
+struct Segment {
+  int index = 0;
+  double t_start_s = 0.0, t_end_s = std::numeric_limits<double>::infinity();
+  VibrationState vibration;
+  bool from_run_info = false;  // the file has no ~vibration: the scene's start-up values
+};
+
+// Samples within this of a segment's start belong to it (bags stamp in integer ns).
+constexpr double kSegmentTolerance_s = 2e-9;
+
+bool same_vibration(const VibrationState& a, const VibrationState& b) {
+  const auto eq = [](double x, double y) {
+    return x == y || std::abs(x - y) <= 1e-12 * std::max(std::abs(x), std::abs(y));
+  };
+  return eq(a.frequency_hz, b.frequency_hz) && eq(a.gamma, b.gamma) &&
+         eq(a.amplitude_m, b.amplitude_m) &&
+         eq(a.horizontal_amplitude_m, b.horizontal_amplitude_m) &&
+         eq(a.horizontal_frequency_hz, b.horizontal_frequency_hz) && a.ramping == b.ramping;
+}
+
+// The segments of one file: from its ~vibration records, else one from its scene.
+std::vector<Segment> segments_of(const TrajectoryFile& file, const std::string& path,
+                                 std::vector<std::string>& notes) {
+  std::vector<Segment> out;
+  if (file.vibration.empty()) {
+    Scene sc;
+    bool protocol = false;
+    if (file.has_scene) {
+      try {
+        sc = load_scene_string(file.scene_yaml, path + ":run_info");
+        protocol = !sc.protocol.empty();
+      } catch (const std::exception&) {
+      }
+    }
+    Segment g;
+    g.from_run_info = true;
+    g.t_start_s = 0.0;
+    g.vibration.frequency_hz = sc.frequency_hz;
+    g.vibration.gamma = sc.gamma;
+    g.vibration.amplitude_m = sc.amplitude_m();
+    g.vibration.horizontal_amplitude_m = sc.horizontal_amplitude_m;
+    g.vibration.horizontal_frequency_hz = sc.horizontal_frequency_hz;
+    out.push_back(g);
+    if (protocol)
+      notes.push_back(fmt::format(
+          "{}: the scene has a vibration.protocol but the file holds no ~vibration messages: "
+          "one segment with the start-up f and Gamma",
+          path));
+    return out;
+  }
+  std::vector<VibrationRecord> recs = file.vibration;
+  std::stable_sort(
+      recs.begin(), recs.end(),
+      [](const VibrationRecord& a, const VibrationRecord& b) { return a.t_s < b.t_s; });
+  for (const VibrationRecord& r : recs) {
+    if (!out.empty() && same_vibration(out.back().vibration, r.state)) continue;
+    if (!out.empty() && r.t_s <= out.back().t_start_s + kSegmentTolerance_s) {
+      out.back().vibration = r.state;  // two changes at one instant: the later holds
+      continue;
+    }
+    if (!out.empty()) out.back().t_end_s = r.t_s;
+    Segment g;
+    g.index = static_cast<int>(out.size());
+    g.t_start_s = out.empty() ? std::min(0.0, r.t_s) : r.t_s;
+    g.vibration = r.state;
+    out.push_back(g);
+  }
+  return out;
+}
 
 // Ratios are grouped after rounding to 1e-6.
 using TypeKey = std::pair<std::int64_t, std::int64_t>;  // (mass, diameter) * 1e6
@@ -71,6 +146,33 @@ struct TypeData {
   double mass_ratio = 0.0, diameter_ratio = 0.0;
   std::vector<an::Trajectory> trajectories;
   std::vector<double> trial_bottom_m;  // per trial: mean bottom height over its life
+};
+
+// Per-id groups: (id, type); per-segment groups: the segment's times and vibration, and the
+// type. Keys are rounded like type_key.
+using IdKey = std::pair<std::int32_t, TypeKey>;
+using SegmentKey = std::tuple<int, std::int64_t, std::int64_t, std::int64_t, std::int64_t,
+                              std::int64_t, std::int64_t, bool, TypeKey>;
+SegmentKey segment_key(const Segment& g, const TypeKey& type) {
+  const auto r = [](double v, double scale) {
+    return std::isfinite(v) ? std::llround(v * scale) : std::numeric_limits<std::int64_t>::max();
+  };
+  return {g.index,
+          r(g.t_start_s, 1e9),
+          r(g.t_end_s, 1e9),
+          r(g.vibration.frequency_hz, 1e9),
+          r(g.vibration.gamma, 1e9),
+          r(g.vibration.horizontal_amplitude_m, 1e12),
+          r(g.vibration.horizontal_frequency_hz, 1e9),
+          g.vibration.ramping,
+          type};
+}
+
+struct GroupData {
+  std::int32_t id = 0;
+  Segment segment;
+  TypeData data;
+  double longest_s = 0.0;  // longest piece (segments: the fit window ends there at the latest)
 };
 
 // What the bags' run_info says about the scene (first bag that has one).
@@ -184,10 +286,11 @@ std::string integrity_problem(const std::string& path,
   return "";
 }
 
-/// Reads one file's intruder samples into `trials` and its scene into `info`.
-/// Returns the number of samples with present = true.
+/// Reads one file's intruder samples into `trials`, its scene into `info` and its protocol
+/// segments into `segments`. Returns the number of samples with present = true.
 std::size_t read_file(const std::string& path, std::map<TrialKey, TrialData>& trials,
-                      SceneInfo& info) {
+                      SceneInfo& info, std::vector<Segment>& segments,
+                      std::vector<std::string>& notes) {
   const StorageBackend* format = backend_for_file(path);
   if (format == nullptr)
     throw std::runtime_error(fmt::format("analyze: {}: not a {} file (formats in this build: {})",
@@ -199,20 +302,24 @@ std::size_t read_file(const std::string& path, std::map<TrialKey, TrialData>& tr
     throw std::runtime_error(fmt::format("analyze: {}", e.what()));
   }
   if (file.has_scene) note_scene(info, path, file.scene_yaml);
+  segments = segments_of(file, path, notes);
   std::size_t present = 0;
   for (const IntruderSample& s : file.samples) {
     if (!s.present) continue;  // the node's bags start before the insertion
-    const TrialKey key{path, s.trial, std::llround(s.inserted_at_s * 1e9)};
+    const std::int32_t id = std::max<std::int32_t>(s.id, 0);  // -1: an old single intruder
+    const TrialKey key{path, s.trial, id, std::llround(s.inserted_at_s * 1e9)};
     TrialData& tr = trials[key];
     if (tr.t_s.empty()) {
       tr.mass_ratio = s.mass_ratio;
       tr.diameter_ratio = s.diameter_ratio;
+      tr.id = id;
     } else if (type_key(tr.mass_ratio, tr.diameter_ratio) !=
                type_key(s.mass_ratio, s.diameter_ratio)) {
-      throw std::runtime_error(
-          fmt::format("analyze: {}: trial {} changes intruder type mid-trial", path, s.trial));
+      throw std::runtime_error(fmt::format(
+          "analyze: {}: trial {}, intruder {} changes type mid-trial", path, s.trial, id));
     }
     tr.t_s.push_back(s.t_s - s.inserted_at_s);
+    tr.t_abs_s.push_back(s.t_s);
     tr.x_m.push_back(s.x_unwrapped_m);
     tr.bottom_m.push_back(s.bottom_height_m);
     tr.max_top_m = std::max(tr.max_top_m, 2.0 * s.y_m - s.bottom_height_m);
@@ -260,6 +367,13 @@ struct Analysis {
   double f_hz = 0.0;
   double lambda_m = 0.0;
   std::map<TypeKey, TypeData> types;
+  std::map<std::string, std::vector<Segment>> segments;  ///< by file
+  std::vector<std::string> segment_notes;
+  std::map<IdKey, GroupData> ids;
+  std::map<SegmentKey, GroupData> segment_groups;
+  std::vector<an::KeyedMsdRecord> id_msd, segment_msd;
+  std::vector<an::KeyedDiffusionRow> id_rows, segment_rows;
+  std::vector<std::string> id_problems, segment_problems;
   double max_top_m = -1e300;
   std::vector<an::MsdRecord> msd_records;
   std::vector<an::DiffusionRow> rows;
@@ -294,9 +408,13 @@ void read_inputs(const AnalyzeOptions& opt, Analysis& a) {
     std::size_t present = 0;
     if (problem.empty()) {
       std::map<TrialKey, TrialData> one;  // merged only when the whole file reads
+      std::vector<Segment> segments;
+      std::vector<std::string> notes;
       try {
-        present = read_file(b, one, a.info);
+        present = read_file(b, one, a.info, segments, notes);
         a.trials.merge(one);
+        a.segments[b] = std::move(segments);
+        a.segment_notes.insert(a.segment_notes.end(), notes.begin(), notes.end());
       } catch (const std::runtime_error& e) {
         problem = e.what();
         const std::string prefix = "analyze: " + b + ": ";
@@ -337,57 +455,132 @@ void read_inputs(const AnalyzeOptions& opt, Analysis& a) {
   a.lambda_m = opt.wavelength_m > 0 ? opt.wavelength_m : a.W;
 }
 
-/// Groups the trials by type; per type: MSD, D with its bootstrap error, bottom height.
+/// MSD, D with its bootstrap error and the bottom height of one group of trajectories, fitted
+/// on [fit_start_s, fit_end_s]; a group that cannot be fitted gets NaN and a problem line.
+an::DiffusionRow fit_group(const AnalyzeOptions& opt, const TypeData& ty, double fit_end_s,
+                           std::uint64_t seed, const std::string& name,
+                           std::optional<an::MsdRecord>& msd, std::vector<std::string>& problems) {
+  an::DiffusionRow row;
+  row.mass_ratio = ty.mass_ratio;
+  row.diameter_ratio = ty.diameter_ratio;
+  row.mean_bottom_height_m = an::mean(ty.trial_bottom_m);
+  row.bottom_height_stderr_m = an::standard_error(ty.trial_bottom_m);
+  try {
+    msd = an::MsdRecord{ty.mass_ratio, ty.diameter_ratio,
+                        an::mean_square_displacement(ty.trajectories)};
+    if (!(fit_end_s > opt.fit_start_s))
+      throw std::invalid_argument(
+          fmt::format("the window [{:g}, {:g}] s is empty: the longest piece lasts {:g} s",
+                      opt.fit_start_s, opt.fit_end_s, fit_end_s));
+    row.fit = an::fit_diffusion(ty.trajectories, opt.fit_start_s, fit_end_s, seed, opt.bootstrap);
+  } catch (const std::invalid_argument& e) {
+    problems.push_back(fmt::format("{}: no diffusion fit ({})", name, e.what()));
+    row.fit.D_m2ps = row.fit.slope_m2ps = row.fit.intercept_m2 = std::nan("");
+    row.fit.D_fit_stderr_m2ps = row.fit.D_bootstrap_stderr_m2ps = row.fit.r_squared = std::nan("");
+    row.fit.trials = static_cast<int>(ty.trajectories.size());
+    row.fit.t_start_s = opt.fit_start_s;
+    row.fit.t_end_s = fit_end_s;
+  }
+  return row;
+}
+
+/// One trajectory (times from `t0`) and its mean bottom height over t - t0 >= height_start_s.
+void add_piece(const AnalyzeOptions& opt, const TrialData& tr, const std::vector<std::size_t>& idx,
+               double t0, TypeData& ty) {
+  an::Trajectory traj;
+  an::RunningStats bottom;
+  for (std::size_t i : idx) {
+    const double t = tr.t_s[i] - t0;
+    traj.push_back({t, tr.x_m[i]});
+    if (t >= opt.height_start_s - 1e-9) bottom.add(tr.bottom_m[i]);
+  }
+  if (traj.empty()) return;
+  ty.mass_ratio = tr.mass_ratio;
+  ty.diameter_ratio = tr.diameter_ratio;
+  ty.trajectories.push_back(std::move(traj));
+  if (bottom.count() > 0) ty.trial_bottom_m.push_back(bottom.mean());
+}
+
+/// Groups the trials by type, by intruder id and by protocol segment; per group: MSD, D with
+/// its bootstrap error, bottom height.
 void fit_types(const AnalyzeOptions& opt, Analysis& a) {
-  // Group the trials by type.
   a.max_top_m = -1e300;
   for (auto& entry : a.trials) {
     const TrialData& tr = entry.second;
     a.max_top_m = std::max(a.max_top_m, tr.max_top_m);
-    TypeData& ty = a.types[type_key(tr.mass_ratio, tr.diameter_ratio)];
-    ty.mass_ratio = tr.mass_ratio;
-    ty.diameter_ratio = tr.diameter_ratio;
+    const TypeKey tk = type_key(tr.mass_ratio, tr.diameter_ratio);
     // Samples in time order (a node's bag is time ordered already).
     std::vector<std::size_t> idx(tr.t_s.size());
     for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
     std::stable_sort(idx.begin(), idx.end(),
                      [&](std::size_t a, std::size_t b) { return tr.t_s[a] < tr.t_s[b]; });
-    an::Trajectory traj;
-    an::RunningStats bottom;
-    for (std::size_t i : idx) {
-      traj.push_back({tr.t_s[i], tr.x_m[i]});
-      if (tr.t_s[i] >= opt.height_start_s - 1e-9) bottom.add(tr.bottom_m[i]);
+    add_piece(opt, tr, idx, 0.0, a.types[tk]);
+    GroupData& byid = a.ids[{tr.id, tk}];
+    byid.id = tr.id;
+    add_piece(opt, tr, idx, 0.0, byid.data);
+    // Per segment: the samples in [start, end), times from the first of them.
+    for (const Segment& g : a.segments[std::get<0>(entry.first)]) {
+      std::vector<std::size_t> in;
+      for (std::size_t i : idx)
+        if (tr.t_abs_s[i] >= g.t_start_s - kSegmentTolerance_s &&
+            tr.t_abs_s[i] < g.t_end_s - kSegmentTolerance_s)
+          in.push_back(i);
+      if (in.empty()) continue;
+      GroupData& seg = a.segment_groups[segment_key(g, tk)];
+      seg.segment = g;
+      seg.longest_s = std::max(seg.longest_s, tr.t_s[in.back()] - tr.t_s[in.front()]);
+      add_piece(opt, tr, in, tr.t_s[in.front()], seg.data);
     }
-    ty.trajectories.push_back(std::move(traj));
-    if (bottom.count() > 0) ty.trial_bottom_m.push_back(bottom.mean());
   }
 
   // Per type: MSD, D with bootstrap, bottom height.
   std::uint64_t type_index = 0;
   for (auto& [key, ty] : a.types) {
-    an::DiffusionRow row;
-    row.mass_ratio = ty.mass_ratio;
-    row.diameter_ratio = ty.diameter_ratio;
-    row.mean_bottom_height_m = an::mean(ty.trial_bottom_m);
-    row.bottom_height_stderr_m = an::standard_error(ty.trial_bottom_m);
     const std::string name =
         fmt::format("m/m0 = {:g}, d/d0 = {:g}", ty.mass_ratio, ty.diameter_ratio);
-    try {
-      an::MsdRecord rec{ty.mass_ratio, ty.diameter_ratio,
-                        an::mean_square_displacement(ty.trajectories)};
-      a.msd_records.push_back(std::move(rec));
-      row.fit = an::fit_diffusion(ty.trajectories, opt.fit_start_s, opt.fit_end_s,
-                                  bootstrap_seed(opt.seed, ++type_index), opt.bootstrap);
-    } catch (const std::invalid_argument& e) {
-      a.problems.push_back(fmt::format("{}: no diffusion fit ({})", name, e.what()));
-      row.fit.D_m2ps = row.fit.slope_m2ps = row.fit.intercept_m2 = std::nan("");
-      row.fit.D_fit_stderr_m2ps = row.fit.D_bootstrap_stderr_m2ps = row.fit.r_squared =
-          std::nan("");
-      row.fit.trials = static_cast<int>(ty.trajectories.size());
-      row.fit.t_start_s = opt.fit_start_s;
-      row.fit.t_end_s = opt.fit_end_s;
-    }
-    a.rows.push_back(row);
+    std::optional<an::MsdRecord> msd;
+    a.rows.push_back(fit_group(opt, ty, opt.fit_end_s, bootstrap_seed(opt.seed, ++type_index), name,
+                               msd, a.problems));
+    if (msd) a.msd_records.push_back(std::move(*msd));
+  }
+  // Per id and per segment, with bootstrap seeds of their own (the per-type ones unchanged).
+  std::uint64_t index = 0;
+  for (auto& [key, g] : a.ids) {
+    const std::string name = fmt::format("id {}, m/m0 = {:g}, d/d0 = {:g}", g.id, g.data.mass_ratio,
+                                         g.data.diameter_ratio);
+    std::optional<an::MsdRecord> msd;
+    const an::DiffusionRow row =
+        fit_group(opt, g.data, opt.fit_end_s, bootstrap_seed(opt.seed, 1000000 + ++index), name,
+                  msd, a.id_problems);
+    const std::vector<double> k{static_cast<double>(g.id)};
+    if (msd) a.id_msd.push_back({k, std::move(*msd)});
+    a.id_rows.push_back({k, row});
+  }
+  index = 0;
+  for (auto& [key, g] : a.segment_groups) {
+    const VibrationState& v = g.segment.vibration;
+    const std::string name =
+        fmt::format("segment {} (from {:g} s, f = {:g} Hz, Gamma = {:g}), m/m0 = {:g}, d/d0 = {:g}",
+                    g.segment.index, g.segment.t_start_s, v.frequency_hz, v.gamma,
+                    g.data.mass_ratio, g.data.diameter_ratio);
+    std::optional<an::MsdRecord> msd;
+    // The window is cut at the longest piece: a segment may be shorter than the paper's 1.4 s.
+    const double end = std::min(opt.fit_end_s, g.longest_s + 1e-9);
+    const an::DiffusionRow row =
+        fit_group(opt, g.data, end, bootstrap_seed(opt.seed, 2000000 + ++index), name, msd,
+                  a.segment_problems);
+    const std::vector<double> k{static_cast<double>(g.segment.index),
+                                g.segment.t_start_s,
+                                g.segment.t_end_s,
+                                v.frequency_hz,
+                                v.gamma,
+                                v.amplitude_m,
+                                v.horizontal_amplitude_m,
+                                v.horizontal_frequency_hz,
+                                v.ramping ? 1.0 : 0.0,
+                                g.segment.from_run_info ? 1.0 : 0.0};
+    if (msd) a.segment_msd.push_back({k, std::move(*msd)});
+    a.segment_rows.push_back({k, row});
   }
 }
 
@@ -453,6 +646,45 @@ void write_tables(const AnalyzeOptions& opt, Analysis& a) {
                      [&](std::ostream& os) { an::write_fit_csv(os, a.fits); });
   an::write_csv_file((out / "stability.csv").string(),
                      [&](std::ostream& os) { an::write_stability_csv(os, a.smap); });
+  const std::vector<std::string> id_key{"id"};
+  an::write_csv_file((out / "msd_by_id.csv").string(), [&](std::ostream& os) {
+    an::write_keyed_msd_csv(os, "msd_by_id",
+                            "msd.csv per intruder id (Engine ids 0, 1, ...: the scene's list "
+                            "first) and type; t_s since the intruder's insertion",
+                            id_key, a.id_msd, a.W);
+  });
+  an::write_csv_file((out / "diffusion_by_id.csv").string(), [&](std::ostream& os) {
+    an::write_keyed_diffusion_csv(
+        os, "diffusion_by_id",
+        "diffusion.csv per intruder id and type (bootstrap seeds of their own)", id_key, a.id_rows,
+        a.d0, a.W);
+  });
+  const std::vector<std::string> seg_key{"segment",
+                                         "t_start_s",
+                                         "t_end_s",
+                                         "frequency_hz",
+                                         "gamma",
+                                         "amplitude_m",
+                                         "horizontal_amplitude_m",
+                                         "horizontal_frequency_hz",
+                                         "ramping",
+                                         "from_run_info"};
+  an::write_csv_file((out / "msd_by_segment.csv").string(), [&](std::ostream& os) {
+    an::write_keyed_msd_csv(
+        os, "msd_by_segment",
+        "msd.csv per protocol segment (a maximal interval [t_start_s, t_end_s) of simulated time "
+        "over which the recorded ~vibration is constant; from_run_info 1: the file has no "
+        "~vibration, the scene's start-up values) and type; t_s since the intruder's first "
+        "sample in the segment",
+        seg_key, a.segment_msd, a.W);
+  });
+  an::write_csv_file((out / "diffusion_by_segment.csv").string(), [&](std::ostream& os) {
+    an::write_keyed_diffusion_csv(
+        os, "diffusion_by_segment",
+        "diffusion.csv per protocol segment and type; the fit window ends at the longest piece "
+        "when the segment is shorter than fit_t_end_s",
+        seg_key, a.segment_rows, a.d0, a.W);
+  });
 }
 
 /// The report (report.txt and stdout).
@@ -617,8 +849,47 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
     line(fmt::format("  measured D: {} of {} types satisfy D <= D_max", measured_stable, measured));
   }
   line("");
-  line(fmt::format("files: {}/{{msd,diffusion,fit,stability}}.csv, report.txt (CSV in SI units)",
-                   opt.out));
+  line(fmt::format("Per intruder id ({} group(s); diffusion_by_id.csv, msd_by_id.csv):",
+                   a.id_rows.size()));
+  line(fmt::format("{:>4} {:>6} {:>6} {:>6} {:>12} {:>10} {:>11} {:>9}", "id", "m/m0", "d/d0",
+                   "trials", "D [cm^2/s]", "+- boot", "bottom/d0", "+-"));
+  for (const an::KeyedDiffusionRow& k : a.id_rows) {
+    const an::DiffusionRow& r = k.row;
+    line(fmt::format("{:>4g} {:>6g} {:>6g} {:>6d} {:>12.4f} {:>10.4f} {:>11.2f} {:>9.2f}", k.key[0],
+                     r.mass_ratio, r.diameter_ratio, r.fit.trials, r.fit.D_m2ps * kCm2PerM2,
+                     r.fit.D_bootstrap_stderr_m2ps * kCm2PerM2, r.mean_bottom_height_m / a.d0,
+                     r.bottom_height_stderr_m / a.d0));
+  }
+  for (const std::string& p : a.id_problems) line("problem: " + p);
+  line("");
+  line(fmt::format(
+      "Per protocol segment ({} group(s); f, Gamma from the recorded ~vibration; "
+      "diffusion_by_segment.csv, msd_by_segment.csv); stability D <= f lambda^2 / 8 with the "
+      "segment's f:",
+      a.segment_rows.size()));
+  line(fmt::format("{:>3} {:>8} {:>8} {:>7} {:>6} {:>9} {:>6} {:>6} {:>6} {:>12} {:>10} {:>8}",
+                   "seg", "from [s]", "to [s]", "f [Hz]", "Gamma", "A_x [m]", "m/m0", "d/d0",
+                   "trials", "D [cm^2/s]", "+- boot", "stable"));
+  for (const an::KeyedDiffusionRow& k : a.segment_rows) {
+    const an::DiffusionRow& r = k.row;
+    const bool finite = std::isfinite(r.fit.D_m2ps);
+    line(fmt::format(
+        "{:>3g} {:>8.4f} {:>8.4f} {:>7.4g} {:>6.4g} {:>9.3g} {:>6g} {:>6g} {:>6d} {:>12.4f} "
+        "{:>10.4f} {:>8}{}",
+        k.key[0], k.key[1], k.key[2], k.key[3], k.key[4], k.key[6], r.mass_ratio, r.diameter_ratio,
+        r.fit.trials, r.fit.D_m2ps * kCm2PerM2, r.fit.D_bootstrap_stderr_m2ps * kCm2PerM2,
+        !finite                                             ? "-"
+        : an::is_stable(r.fit.D_m2ps, k.key[3], a.lambda_m) ? "yes"
+                                                            : "no",
+        k.key[8] != 0.0 ? "  (ramping)" : (k.key[9] != 0.0 ? "  (run_info)" : "")));
+  }
+  for (const std::string& p : a.segment_problems) line("problem: " + p);
+  for (const std::string& n : a.segment_notes) line("note: " + n);
+  line("");
+  line(fmt::format(
+      "files: {}/{{msd,diffusion,fit,stability}}.csv, {{msd,diffusion}}_by_{{id,segment}}.csv, "
+      "report.txt (CSV in SI units)",
+      opt.out));
   return rep;
 }
 
@@ -643,9 +914,11 @@ void analyze_ensemble(const AnalyzeOptions& opt) {
     os.close();
     if (!os)
       throw std::runtime_error(fmt::format("cannot write '{}' (disk full?)", report.string()));
-    publish_folder(staged.out, opt.out,
-                   {"msd.csv", "diffusion.csv", "fit.csv", "stability.csv", "report.txt"},
-                   "report.txt");
+    publish_folder(
+        staged.out, opt.out,
+        {"msd.csv", "diffusion.csv", "fit.csv", "stability.csv", "msd_by_id.csv",
+         "diffusion_by_id.csv", "msd_by_segment.csv", "diffusion_by_segment.csv", "report.txt"},
+        "report.txt");
   } catch (...) {
     std::error_code ec;
     fs::remove_all(staged.out, ec);

@@ -63,6 +63,32 @@ struct DiffusionRow {
 void write_diffusion_csv(std::ostream& os, const std::vector<DiffusionRow>& rows,
                          double granule_diameter_m, double container_width_m);
 
+/// A group of trials named by leading key columns (the per-id and per-segment tables of
+/// `vibrobed analyze`): the key's values, in the order of the table's key names.
+struct KeyedMsdRecord {
+  std::vector<double> key;
+  MsdRecord record;
+};
+struct KeyedDiffusionRow {
+  std::vector<double> key;
+  DiffusionRow row;
+};
+
+/// msd.csv's columns after the key columns `key_names` (kind: "msd_by_id", "msd_by_segment").
+/// Metadata: container_width_m. Throws std::invalid_argument when a key has not
+/// key_names.size() values.
+void write_keyed_msd_csv(std::ostream& os, const std::string& kind, const std::string& description,
+                         const std::vector<std::string>& key_names,
+                         const std::vector<KeyedMsdRecord>& records, double container_width_m);
+
+/// diffusion.csv's columns after the key columns (kind: "diffusion_by_id", ...).
+/// Metadata: granule_diameter_m, container_width_m.
+void write_keyed_diffusion_csv(std::ostream& os, const std::string& kind,
+                               const std::string& description,
+                               const std::vector<std::string>& key_names,
+                               const std::vector<KeyedDiffusionRow>& rows,
+                               double granule_diameter_m, double container_width_m);
+
 /// One fitted (or reference) power law.
 struct FitRow {
   std::string label;  ///< e.g. "unweighted", "weighted", "paper"; no commas
