@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "vibrobed/core/intruder_sample.hpp"
 #include "vibrobed/experiment/sampling.hpp"
 
 namespace vibrobed::experiment {
@@ -17,7 +18,15 @@ RunSummary run_scene(const Scene& scene, double duration_s) {
   s.seed = scene.seed;
   const auto t0 = std::chrono::steady_clock::now();
   Engine engine(scene);
+  IntruderBottoms bottoms;
+  // Sampled at the intruder rate for the bottom heights: stopping at instants processes the
+  // same events, so the run is the one advance_to(duration_s) gives.
+  const SampleSchedule every(0.0, duration_s, 1.0 / scene.intruder_rate_hz);
   try {
+    for (long k = 0; k < every.count(); ++k) {
+      engine.advance_to(every.at(k));
+      bottoms.sample(engine);
+    }
     engine.advance_to(duration_s);
   } catch (const CollapseError& e) {
     s.completed = false;
@@ -25,7 +34,26 @@ RunSummary run_scene(const Scene& scene, double duration_s) {
   }
   fill_from_engine(s, engine,
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  bottoms.fill(s);
   return s;
+}
+
+void IntruderBottoms::sample(const Engine& engine) {
+  for (const IntruderSample& in : intruder_samples(engine)) {
+    auto& [sum, n] = sums_[in.id];
+    sum += in.bottom_height_m;
+    ++n;
+  }
+}
+
+void IntruderBottoms::fill(RunSummary& s) const {
+  for (IntruderResult& r : s.intruders) {
+    const auto it = sums_.find(r.id);
+    r.bottom_samples = it == sums_.end() ? 0 : it->second.second;
+    r.mean_bottom_height_m = r.bottom_samples > 0
+                                 ? it->second.first / static_cast<double>(r.bottom_samples)
+                                 : std::nan("");
+  }
 }
 
 void fill_from_engine(RunSummary& s, const Engine& engine, double wall_time_s) {
@@ -35,6 +63,36 @@ void fill_from_engine(RunSummary& s, const Engine& engine, double wall_time_s) {
   s.kinetic_energy_J = engine.kinetic_energy_J();
   s.energy_balance_error_J = engine.energy_balance_error_J();
   s.num_disks = engine.num_disks();
+  s.vibration = engine.vibration();
+  s.intruders.clear();
+  const Scene& scene = engine.scene();
+  std::map<int, IntruderSample> now;
+  for (const IntruderSample& in : intruder_samples(engine)) now[in.id] = in;
+  for (const IntruderInfo& info : engine.intruders()) {
+    IntruderResult r;
+    r.id = info.id;
+    r.diameter_ratio = info.spec.diameter_ratio;
+    r.mass_ratio = info.spec.mass_ratio;
+    r.inserted_at_s = info.inserted_at_s;
+    r.mean_bottom_height_m = std::nan("");
+    const double nan = std::nan("");
+    r.x_m = r.x_unwrapped_m = r.y_m = r.vx_mps = r.vy_mps = r.omega_radps = nan;
+    const auto it = now.find(info.id);
+    if (it != now.end()) {
+      const IntruderSample& in = it->second;
+      r.present = true;
+      r.diameter_ratio = in.diameter_ratio;
+      r.mass_ratio = in.mass_ratio;
+      r.x_m = in.x_m;
+      r.x_unwrapped_m = in.x_unwrapped_m;
+      r.y_m = in.y_m;
+      r.vx_mps = in.vx_mps;
+      r.vy_mps = in.vy_mps;
+      r.omega_radps = in.omega_radps;
+    }
+    s.intruders.push_back(r);
+  }
+  (void)scene;
 }
 
 namespace {
@@ -152,8 +210,60 @@ std::string to_text(const RunSummary& s) {
                      s.stats.max_disk_events_per_ms);
   out += fmt::format("final kinetic energy {:.6g} J (energy balance error {:.3g} J)\n",
                      s.kinetic_energy_J, s.energy_balance_error_J);
+  const VibrationState& v = s.vibration;
+  out += fmt::format(
+      "vibration at the end f {:g} Hz, Gamma {:g}, A {:.4g} m, A_x {:.4g} m, f_x {:g} "
+      "Hz ({} changes)\n",
+      v.frequency_hz, v.gamma, v.amplitude_m, v.horizontal_amplitude_m, v.horizontal_frequency_hz,
+      v.changes);
+  for (const IntruderResult& r : s.intruders) {
+    if (!r.present) {
+      out += fmt::format("intruder {}          d/d0 {:g}, m/m0 {:g}: not in the bed at the end\n",
+                         r.id, r.diameter_ratio, r.mass_ratio);
+      continue;
+    }
+    out += fmt::format(
+        "intruder {}          d/d0 {:g}, m/m0 {:g}, inserted at {:.4f} s; at the end x {:.4g} m, "
+        "y {:.4g} m; mean bottom height {:.4g} m ({} samples)\n",
+        r.id, r.diameter_ratio, r.mass_ratio, r.inserted_at_s, r.x_m, r.y_m, r.mean_bottom_height_m,
+        r.bottom_samples);
+  }
   return out;
 }
+
+namespace {
+/// A JSON number; null for NaN and infinities (JSON has neither).
+std::string jnum(double v) {
+  return std::isfinite(v) ? fmt::format("{}", v) : std::string("null");
+}
+
+std::string json_vibration(const VibrationState& v) {
+  return fmt::format(
+      "{{\"frequency_hz\": {}, \"gamma\": {}, \"amplitude_m\": {}, \"horizontal_amplitude_m\": "
+      "{}, \"horizontal_frequency_hz\": {}, \"ramping\": {}, \"protocol_step\": {}, "
+      "\"protocol_steps\": {}, \"protocol_done\": {}, \"changes\": {}}}",
+      jnum(v.frequency_hz), jnum(v.gamma), jnum(v.amplitude_m), jnum(v.horizontal_amplitude_m),
+      jnum(v.horizontal_frequency_hz), v.ramping ? "true" : "false", v.protocol_step,
+      v.protocol_steps, v.protocol_done ? "true" : "false", v.changes);
+}
+
+std::string json_intruders(const std::vector<IntruderResult>& list) {
+  std::string out = "[";
+  for (const IntruderResult& r : list) {
+    if (out.size() > 1) out += ", ";
+    out += fmt::format(
+        "{{\"id\": {}, \"diameter_ratio\": {}, \"mass_ratio\": {}, \"present\": {}, "
+        "\"inserted_at_s\": {}, \"x_m\": {}, \"x_unwrapped_m\": {}, \"y_m\": {}, \"vx_mps\": {}, "
+        "\"vy_mps\": {}, \"omega_radps\": {}, \"mean_bottom_height_m\": {}, \"bottom_samples\": "
+        "{}}}",
+        r.id, jnum(r.diameter_ratio), jnum(r.mass_ratio), r.present ? "true" : "false",
+        r.inserted_at_s >= 0.0 ? jnum(r.inserted_at_s) : std::string("null"), jnum(r.x_m),
+        jnum(r.x_unwrapped_m), jnum(r.y_m), jnum(r.vx_mps), jnum(r.vy_mps), jnum(r.omega_radps),
+        jnum(r.mean_bottom_height_m), r.bottom_samples);
+  }
+  return out + "]";
+}
+}  // namespace
 
 std::string to_json(const RunSummary& s) {
   const auto& e = s.stats.events;
@@ -172,14 +282,15 @@ std::string to_json(const RunSummary& s) {
       "\"collapse\": {{\"vcrit\": {}, \"tc\": {}, \"min_rebound\": {}, \"restitution_clamps\": "
       "{}}}, "
       "\"max_disk_events_per_ms\": {}, "
-      "\"kinetic_energy_J\": {}, \"energy_balance_error_J\": {}}}",
+      "\"kinetic_energy_J\": {}, \"energy_balance_error_J\": {}, \"intruders\": {}, "
+      "\"vibration\": {}}}",
       s.scene_name, s.seed, s.num_disks, s.completed ? "true" : "false", err, t, s.wall_time_s,
       s.real_time_factor(), e.total(), s.events_per_wall_second(), per_s(e.pair, t),
       per_s(e.floor, t), per_s(e.ceiling, t), per_s(e.wall, t), per_s(e.cell_crossing, t),
       per_s(e.other, t), e.stale, s.stats.overlap_repairs, s.stats.below_floor_repairs,
       s.stats.floor_lifts, s.stats.vcrit_activations, s.stats.tc_activations, s.stats.min_rebounds,
       s.stats.restitution_clamps, s.stats.max_disk_events_per_ms, s.kinetic_energy_J,
-      s.energy_balance_error_J);
+      s.energy_balance_error_J, json_intruders(s.intruders), json_vibration(s.vibration));
 }
 
 }  // namespace vibrobed::experiment
