@@ -182,6 +182,9 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
       vibrobed_configure_unit_test(${module}_tests)
     endif()
   endforeach()
+  # The experiment tests also round-trip trial files through the bag backend (this build only).
+  target_link_libraries(experiment_tests vibrobed_bag)
+  target_compile_definitions(experiment_tests PRIVATE VIBROBED_WITH_BAG=1)
 
   # ROS-side gtests (converters) linking the ROS layer.
   file(GLOB ros_unit_tests CONFIGURE_DEPENDS test/ros/*_test.cpp)
