@@ -146,10 +146,18 @@ CheckedRun run_with_checks(const Scene& scene, double duration_s, double check_e
   const auto t0 = std::chrono::steady_clock::now();
   Engine engine(scene);
   c.tolerance_m = 1e-9 * scene.granule_diameter_m;
+  // The intruders' bottom heights at the intruder rate, as run_scene samples them.
+  const SampleSchedule every(0.0, duration_s, 1.0 / scene.intruder_rate_hz);
+  IntruderBottoms bottoms;
+  long next_sample = 0;
   try {
     // Check instants every check_every_s from check_every_s on, and at the end.
     for (long k = 1;; ++k) {
       const double t = std::min(duration_s, k < checks.count() ? checks.at(k) : duration_s);
+      for (; next_sample < every.count() && every.at(next_sample) <= t; ++next_sample) {
+        engine.advance_to(every.at(next_sample));
+        bottoms.sample(engine);
+      }
       engine.advance_to(t);
       const InvariantReport r = engine.check_invariants();
       ++c.checks;
@@ -170,6 +178,7 @@ CheckedRun run_with_checks(const Scene& scene, double duration_s, double check_e
   }
   fill_from_engine(c.summary, engine,
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  bottoms.fill(c.summary);
   c.summary.scene_name = scene.name;
   c.summary.seed = scene.seed;
   return c;

@@ -1,7 +1,8 @@
 #!/bin/bash
 # Several intruders and a vibration protocol from the command line: `vibrobed run --json` lists
 # both intruders of a 2-intruder scene under "intruders" (ids, ratios, insertion, final state,
-# mean bottom height) and the final vibration under "vibration" (after the protocol's step);
+# mean bottom height; the same with --check-every) and the final vibration under "vibration"
+# (after the protocol's step);
 # a scene without intruders gives "intruders": []; `experiment` + `analyze` on the same scene
 # write per-id and per-segment tables with the segments' f and Gamma, in bags and H5MD alike.
 # Usage (CMake runs it from the repo root): bash test/cli/multi_intruder_test.sh VIBROBED_BINARY SCRATCH_DIR
@@ -55,6 +56,11 @@ assert v["changes"] == 2 and v["protocol_step"] == 0 and v["protocol_steps"] == 
 assert v["protocol_done"] is True and v["ramping"] is False, v
 assert v["horizontal_amplitude_m"] == 0, v
 PY
+# --check-every samples the bottom heights at the same instants: the same "intruders".
+"$BIN" run --scene "$SCENE" --seed 4 --json --check-every 0.0625 > "$SCRATCH/checked.json" 2> /dev/null ||
+  fail "run --check-every exited non-zero"
+python3 -c 'import json, sys; a, b = (json.load(open(p)) for p in sys.argv[1:]); assert a["intruders"] == b["intruders"] and a["events"] == b["events"], (a["intruders"], b["intruders"])' \
+  "$SCRATCH/run.json" "$SCRATCH/checked.json" || fail "--check-every changed the intruders' results"
 # The text summary names both intruders and the final vibration.
 "$BIN" run --scene "$SCENE" --seed 4 > "$SCRATCH/run.txt" 2>&1 || fail "run (text) exited non-zero"
 grep -q "^intruder 0 .*d/d0 5, m/m0 1, inserted at" "$SCRATCH/run.txt" || fail "text: no intruder 0: $(cat "$SCRATCH/run.txt")"
