@@ -183,7 +183,8 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
     endif()
   endforeach()
   # The experiment tests also round-trip trial files through the bag backend (this build only).
-  target_link_libraries(experiment_tests vibrobed_bag)
+  target_include_directories(experiment_tests PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(experiment_tests vibrobed_bag ${catkin_LIBRARIES})
   target_compile_definitions(experiment_tests PRIVATE VIBROBED_WITH_BAG=1)
 
   # ROS-side gtests (converters) linking the ROS layer.

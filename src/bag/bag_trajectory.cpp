@@ -13,6 +13,7 @@
 #include "vibrobed/IntruderState.h"
 #include "vibrobed/RunInfo.h"
 #include "vibrobed/Vibration.h"
+#include "vibrobed/bag/legacy_messages.hpp"
 #include "vibrobed/experiment/io_fault.hpp"
 #include "vibrobed/ros/converters.hpp"
 
@@ -58,6 +59,27 @@ experiment::VibrationRecord from_vibration_message(const vibrobed::Vibration& m)
                                          m.protocol_step + 1 >= static_cast<int>(m.protocol_steps));
   r.state.changes = m.changes;
   return r;
+}
+
+// An IntruderState of a bag written before intruder ids: the single intruder, id 0.
+IntruderSample from_v1(const IntruderStateV1& m) {
+  IntruderState s;
+  s.header = m.header;
+  s.present = m.present;
+  s.trial = m.trial;
+  s.id = m.present ? 0 : -1;
+  s.x_m = m.x_m;
+  s.x_unwrapped_m = m.x_unwrapped_m;
+  s.y_m = m.y_m;
+  s.vx_mps = m.vx_mps;
+  s.vy_mps = m.vy_mps;
+  s.theta_rad = m.theta_rad;
+  s.omega_radps = m.omega_radps;
+  s.diameter_ratio = m.diameter_ratio;
+  s.mass_ratio = m.mass_ratio;
+  s.bottom_height_m = m.bottom_height_m;
+  s.inserted_at_s = m.inserted_at_s;
+  return from_message(s);
 }
 
 // rosbag refuses record times below ros::TIME_MIN (1 ns); the header keeps the exact stamp.
@@ -191,9 +213,22 @@ class BagReader : public experiment::TrajectoryReader {
             "{}: no vibrobed/IntruderState messages and no vibrobed/IntruderArray (topics: {})",
             path.string(), list.empty() ? "none" : list));
       }
-      for (const rosbag::MessageInstance& m : view)
-        if (const auto s = m.instantiate<vibrobed::IntruderState>())
+      // This version's IntruderState, or the one before intruder ids (bags of earlier
+      // versions); any other definition is refused rather than read as "never present".
+      const std::string md5 = ros::message_traits::MD5Sum<vibrobed::IntruderState>::value();
+      for (const rosbag::ConnectionInfo* c : view.getConnections())
+        if (c->md5sum != md5 && c->md5sum != kIntruderStateV1Md5)
+          throw std::runtime_error(fmt::format(
+              "{}: {} ({}) has md5sum {}: neither this version's vibrobed/IntruderState ({}) nor "
+              "the one before intruder ids ({})",
+              path.string(), c->topic, c->datatype, c->md5sum, md5, kIntruderStateV1Md5));
+      for (const rosbag::MessageInstance& m : view) {
+        if (m.getMD5Sum() == kIntruderStateV1Md5) {
+          if (const auto v1 = m.instantiate<IntruderStateV1>()) out.samples.push_back(from_v1(*v1));
+        } else if (const auto s = m.instantiate<vibrobed::IntruderState>()) {
           out.samples.push_back(from_message(*s));
+        }
+      }
       bag.close();
     } catch (const rosbag::BagException& e) {
       throw std::runtime_error(fmt::format("{}: cannot read bag: {}", path.string(), e.what()));

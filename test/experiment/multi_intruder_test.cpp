@@ -24,7 +24,11 @@
 #include "vibrobed/experiment/sampling.hpp"
 #include "vibrobed/io/scene_loader.hpp"
 #ifdef VIBROBED_WITH_BAG
+#include <rosbag/bag.h>
+
 #include "vibrobed/bag/bag_trajectory.hpp"
+#include "vibrobed/bag/legacy_messages.hpp"
+#include "vibrobed/ros/converters.hpp"
 #endif
 
 namespace vibrobed::experiment {
@@ -294,6 +298,44 @@ TEST(MultiIntruder, BagRoundTripsEveryIdAndTheVibrationAndPassesTheStructuralChe
   const TrajectoryFile f = bag().make_reader()->read(dir / "t.bag");
   expect_same_samples(by_id(t.frames), by_id(f.samples), 1e-9);
   expect_same_vibration(t.vibration, f.vibration, 1e-9);
+  fs::remove_all(dir);
+}
+
+TEST(MultiIntruder, BagsOfEarlierVersionsWithoutIdsAreStillRead) {
+  // A trial as versions before intruder ids wrote it: ~run_info and ~intruder/state in the old
+  // definition (no id field, its own md5sum), no ~intruders, no ~vibration.
+  const fs::path dir = scratch_path("vibrobed_multi_v1");
+  fs::create_directories(dir);
+  const TrialRecord& t = trials().front();
+  {
+    rosbag::Bag b(dir.string() + "/old.bag", rosbag::bagmode::Write);
+    const ros::Time t0 = to_ros_time(t.inserted_at_s);
+    b.write("/vibrobed/run_info", t0, make_run_info(t.scene_file, t.scene_yaml, t.seed, t0));
+    for (const IntruderSample& s : t.samples) {
+      bag::IntruderStateV1 m;
+      m.header.stamp = to_ros_time(s.t_s);
+      m.present = s.present;
+      m.trial = s.trial;
+      m.x_m = s.x_m;
+      m.x_unwrapped_m = s.x_unwrapped_m;
+      m.y_m = s.y_m;
+      m.vx_mps = s.vx_mps;
+      m.vy_mps = s.vy_mps;
+      m.theta_rad = s.theta_rad;
+      m.omega_radps = s.omega_radps;
+      m.diameter_ratio = s.diameter_ratio;
+      m.mass_ratio = s.mass_ratio;
+      m.bottom_height_m = s.bottom_height_m;
+      m.inserted_at_s = s.inserted_at_s;
+      b.write("/vibrobed/intruder/state", m.header.stamp, m);
+    }
+  }
+  EXPECT_TRUE(check_bag_structure(dir / "old.bag").ok);
+  const TrajectoryFile f = bag().make_reader()->read(dir / "old.bag");
+  EXPECT_TRUE(f.vibration.empty());
+  std::map<int, std::vector<IntruderSample>> want;
+  want[0] = t.samples;
+  expect_same_samples(want, by_id(f.samples), 1e-9);
   fs::remove_all(dir);
 }
 
