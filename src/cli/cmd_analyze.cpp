@@ -11,12 +11,14 @@ void register_analyze(CLI::App& app) {
   auto opt = std::make_shared<experiment::AnalyzeOptions>();
   CLI::App* cmd = app.add_subcommand(
       "analyze",
-      "MSD, diffusion coefficients, power law, stability and bottom height from intruder bags");
+      "MSD, diffusion coefficients (per intruder type, per intruder id and per vibration "
+      "protocol segment), power law, stability and bottom height from intruder bags");
   cmd->add_option("bags", opt->inputs,
                   "Trial files (.bag, .h5: H5MD) or folders (searched recursively for them)")
       ->required();
   cmd->add_option("--out", opt->out,
-                  "Output folder for the CSV files and report.txt (replaced as a whole)")
+                  "Output folder for the CSV files (msd, diffusion, fit, stability; "
+                  "{msd,diffusion}_by_{id,segment}) and report.txt (replaced as a whole)")
       ->required()
       ->check(kNonEmptyPath);
   cmd->add_option("--fit-start", opt->fit_start_s, "Start of the D fit window, s since insertion")
