@@ -4,12 +4,16 @@
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 
+#include <algorithm>
 #include <mutex>
 #include <set>
 #include <stdexcept>
 
+#include "vibrobed/IntruderArray.h"
 #include "vibrobed/IntruderState.h"
 #include "vibrobed/RunInfo.h"
+#include "vibrobed/Vibration.h"
+#include "vibrobed/bag/legacy_messages.hpp"
 #include "vibrobed/experiment/io_fault.hpp"
 #include "vibrobed/ros/converters.hpp"
 
@@ -18,6 +22,70 @@ namespace fs = std::filesystem;
 namespace vibrobed::bag {
 
 namespace {
+
+constexpr const char* kIntruderStateTopic = "/vibrobed/intruder/state";
+constexpr const char* kIntrudersTopic = "/vibrobed/intruders";
+constexpr const char* kVibrationTopic = "/vibrobed/vibration";
+
+// The node's ~vibration message of a recorded state (stamped with its simulated time).
+vibrobed::Vibration to_vibration_message(const experiment::VibrationRecord& r) {
+  vibrobed::Vibration m;
+  m.header.stamp = to_ros_time(r.t_s);
+  m.header.frame_id = kBedFrame;
+  m.frequency_hz = r.state.frequency_hz;
+  m.gamma = r.state.gamma;
+  m.amplitude_m = r.state.amplitude_m;
+  m.horizontal_amplitude_m = r.state.horizontal_amplitude_m;
+  m.horizontal_frequency_hz = r.state.horizontal_frequency_hz;
+  m.ramping = r.state.ramping;
+  m.protocol_step = r.state.protocol_step;
+  m.protocol_steps = static_cast<std::uint32_t>(r.state.protocol_steps);
+  m.changes = r.state.changes;
+  return m;
+}
+
+experiment::VibrationRecord from_vibration_message(const vibrobed::Vibration& m) {
+  experiment::VibrationRecord r;
+  r.t_s = m.header.stamp.toSec();
+  r.state.frequency_hz = m.frequency_hz;
+  r.state.gamma = m.gamma;
+  r.state.amplitude_m = m.amplitude_m;
+  r.state.horizontal_amplitude_m = m.horizontal_amplitude_m;
+  r.state.horizontal_frequency_hz = m.horizontal_frequency_hz;
+  r.state.ramping = m.ramping;
+  r.state.protocol_step = m.protocol_step;
+  r.state.protocol_steps = m.protocol_steps;
+  r.state.protocol_done = !m.ramping && (m.protocol_steps == 0 ||
+                                         m.protocol_step + 1 >= static_cast<int>(m.protocol_steps));
+  r.state.changes = m.changes;
+  return r;
+}
+
+// An IntruderState of a bag written before intruder ids: the single intruder, id 0.
+IntruderSample from_v1(const IntruderStateV1& m) {
+  IntruderState s;
+  s.header = m.header;
+  s.present = m.present;
+  s.trial = m.trial;
+  s.id = m.present ? 0 : -1;
+  s.x_m = m.x_m;
+  s.x_unwrapped_m = m.x_unwrapped_m;
+  s.y_m = m.y_m;
+  s.vx_mps = m.vx_mps;
+  s.vy_mps = m.vy_mps;
+  s.theta_rad = m.theta_rad;
+  s.omega_radps = m.omega_radps;
+  s.diameter_ratio = m.diameter_ratio;
+  s.mass_ratio = m.mass_ratio;
+  s.bottom_height_m = m.bottom_height_m;
+  s.inserted_at_s = m.inserted_at_s;
+  return from_message(s);
+}
+
+// rosbag refuses record times below ros::TIME_MIN (1 ns); the header keeps the exact stamp.
+ros::Time record_time(const ros::Time& stamp) {
+  return stamp < ros::TIME_MIN ? ros::TIME_MIN : stamp;
+}
 
 // rosbag loads its encryptor plugin through class_loader on every open, which is not
 // thread-safe: bags are opened and closed one at a time, the whole life of a Bag under it.
@@ -42,9 +110,21 @@ class BagWriter : public experiment::TrajectoryWriter {
         const ros::Time t_ins = to_ros_time(trial.inserted_at_s);
         bag->write("/vibrobed/run_info", t_ins,
                    make_run_info(trial.scene_file, trial.scene_yaml, trial.seed, t_ins));
+        // ~vibration first at each instant: its state applies from its stamp on.
+        for (const experiment::VibrationRecord& v : trial.vibration) {
+          const vibrobed::Vibration msg = to_vibration_message(v);
+          bag->write(kVibrationTopic, record_time(msg.header.stamp), msg);
+        }
         for (const IntruderSample& s : trial.samples) {
           const IntruderState msg = to_message(s);
-          bag->write("/vibrobed/intruder/state", msg.header.stamp, msg);
+          bag->write(kIntruderStateTopic, record_time(msg.header.stamp), msg);
+        }
+        for (const experiment::IntruderFrame& f : experiment::trial_frames(trial)) {
+          vibrobed::IntruderArray msg;
+          msg.header.stamp = to_ros_time(f.t_s);
+          msg.header.frame_id = kBedFrame;
+          for (const IntruderSample& s : f.intruders) msg.intruders.push_back(to_message(s));
+          bag->write(kIntrudersTopic, record_time(msg.header.stamp), msg);
         }
         bag->close();
         experiment::fsync_file(tmp);
@@ -96,6 +176,31 @@ class BagReader : public experiment::TrajectoryReader {
           }
         }
       }
+      {
+        rosbag::View vibration(bag, rosbag::TypeQuery("vibrobed/Vibration"));
+        for (const rosbag::MessageInstance& m : vibration)
+          if (const auto v = m.instantiate<vibrobed::Vibration>())
+            out.vibration.push_back(from_vibration_message(*v));
+        std::stable_sort(out.vibration.begin(), out.vibration.end(),
+                         [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
+      }
+      // Every intruder from ~intruders when the bag has it (its first intruder is also on
+      // ~intruder/state: not read twice), else the single intruder of older bags.
+      rosbag::View arrays(bag, rosbag::TypeQuery("vibrobed/IntruderArray"));
+      if (arrays.size() > 0) {
+        for (const rosbag::MessageInstance& m : arrays) {
+          const auto a = m.instantiate<vibrobed::IntruderArray>();
+          if (!a) continue;
+          if (a->intruders.empty()) {
+            IntruderSample none;
+            none.t_s = a->header.stamp.toSec();
+            out.samples.push_back(none);
+          }
+          for (const IntruderState& s : a->intruders) out.samples.push_back(from_message(s));
+        }
+        bag.close();
+        return out;
+      }
       rosbag::View view(bag, rosbag::TypeQuery("vibrobed/IntruderState"));
       if (view.size() == 0) {
         rosbag::View all(bag);
@@ -104,12 +209,26 @@ class BagReader : public experiment::TrajectoryReader {
           topics.insert(c->topic + " (" + c->datatype + ")");
         std::string list;
         for (const std::string& t : topics) list += (list.empty() ? "" : ", ") + t;
-        throw std::runtime_error(fmt::format("{}: no vibrobed/IntruderState messages (topics: {})",
-                                             path.string(), list.empty() ? "none" : list));
+        throw std::runtime_error(fmt::format(
+            "{}: no vibrobed/IntruderState messages and no vibrobed/IntruderArray (topics: {})",
+            path.string(), list.empty() ? "none" : list));
       }
-      for (const rosbag::MessageInstance& m : view)
-        if (const auto s = m.instantiate<vibrobed::IntruderState>())
+      // This version's IntruderState, or the one before intruder ids (bags of earlier
+      // versions); any other definition is refused rather than read as "never present".
+      const std::string md5 = ros::message_traits::MD5Sum<vibrobed::IntruderState>::value();
+      for (const rosbag::ConnectionInfo* c : view.getConnections())
+        if (c->md5sum != md5 && c->md5sum != kIntruderStateV1Md5)
+          throw std::runtime_error(fmt::format(
+              "{}: {} ({}) has md5sum {}: neither this version's vibrobed/IntruderState ({}) nor "
+              "the one before intruder ids ({})",
+              path.string(), c->topic, c->datatype, c->md5sum, md5, kIntruderStateV1Md5));
+      for (const rosbag::MessageInstance& m : view) {
+        if (m.getMD5Sum() == kIntruderStateV1Md5) {
+          if (const auto v1 = m.instantiate<IntruderStateV1>()) out.samples.push_back(from_v1(*v1));
+        } else if (const auto s = m.instantiate<vibrobed::IntruderState>()) {
           out.samples.push_back(from_message(*s));
+        }
+      }
       bag.close();
     } catch (const rosbag::BagException& e) {
       throw std::runtime_error(fmt::format("{}: cannot read bag: {}", path.string(), e.what()));
