@@ -27,37 +27,16 @@ constexpr const char* kIntruderStateTopic = "/vibrobed/intruder/state";
 constexpr const char* kIntrudersTopic = "/vibrobed/intruders";
 constexpr const char* kVibrationTopic = "/vibrobed/vibration";
 
-// The node's ~vibration message of a recorded state (stamped with its simulated time).
+// The node's ~vibration message of a recorded state (stamped with its simulated time): the
+// converters' one conversion, as for the intruder states.
 vibrobed::Vibration to_vibration_message(const experiment::VibrationRecord& r) {
-  vibrobed::Vibration m;
-  m.header.stamp = to_ros_time(r.t_s);
-  m.header.frame_id = kBedFrame;
-  m.frequency_hz = r.state.frequency_hz;
-  m.gamma = r.state.gamma;
-  m.amplitude_m = r.state.amplitude_m;
-  m.horizontal_amplitude_m = r.state.horizontal_amplitude_m;
-  m.horizontal_frequency_hz = r.state.horizontal_frequency_hz;
-  m.ramping = r.state.ramping;
-  m.protocol_step = r.state.protocol_step;
-  m.protocol_steps = static_cast<std::uint32_t>(r.state.protocol_steps);
-  m.changes = r.state.changes;
-  return m;
+  return to_message(r.state, to_ros_time(r.t_s));
 }
 
 experiment::VibrationRecord from_vibration_message(const vibrobed::Vibration& m) {
   experiment::VibrationRecord r;
   r.t_s = m.header.stamp.toSec();
-  r.state.frequency_hz = m.frequency_hz;
-  r.state.gamma = m.gamma;
-  r.state.amplitude_m = m.amplitude_m;
-  r.state.horizontal_amplitude_m = m.horizontal_amplitude_m;
-  r.state.horizontal_frequency_hz = m.horizontal_frequency_hz;
-  r.state.ramping = m.ramping;
-  r.state.protocol_step = m.protocol_step;
-  r.state.protocol_steps = m.protocol_steps;
-  r.state.protocol_done = !m.ramping && (m.protocol_steps == 0 ||
-                                         m.protocol_step + 1 >= static_cast<int>(m.protocol_steps));
-  r.state.changes = m.changes;
+  r.state = from_message(m);
   return r;
 }
 

@@ -210,6 +210,23 @@ Vibration to_message(const VibrationState& v, const ros::Time& stamp) {
   return msg;
 }
 
+VibrationState from_message(const Vibration& m) {
+  VibrationState v;
+  v.frequency_hz = m.frequency_hz;
+  v.gamma = m.gamma;
+  v.amplitude_m = m.amplitude_m;
+  v.horizontal_amplitude_m = m.horizontal_amplitude_m;
+  v.horizontal_frequency_hz = m.horizontal_frequency_hz;
+  v.ramping = m.ramping;
+  v.protocol_step = m.protocol_step;
+  v.protocol_steps = m.protocol_steps;
+  // Not in the message: done when nothing ramps and the last step has started.
+  v.protocol_done = !m.ramping && (m.protocol_steps == 0 ||
+                                   m.protocol_step + 1 >= static_cast<int>(m.protocol_steps));
+  v.changes = m.changes;
+  return v;
+}
+
 ProtocolStep from_message(const VibrationStep& m) {
   ProtocolStep step;
   step.at_s = m.at_s;

@@ -88,6 +88,8 @@ geometry_msgs::TransformStamped make_world_to_bed(const ros::Time& stamp);
 
 /// ~vibration from the engine's vibration state, stamped `stamp`.
 Vibration to_message(const VibrationState& state, const ros::Time& stamp);
+/// Back from a recorded ~vibration (protocol_done inferred: nothing ramps, last step started).
+VibrationState from_message(const Vibration& msg);
 
 /// A ~run_protocol goal step to the core's step. Keep values (frequency_hz <= 0, gamma < 0,
 /// amplitude_m < 0, horizontal_amplitude_m < 0, horizontal_frequency_hz <= 0) become unset
