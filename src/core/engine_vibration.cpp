@@ -137,7 +137,7 @@ VibrationChange Engine::schedule_vibration(double f, double a) {
   return c;
 }
 
-void Engine::request_horizontal(double amplitude_m, double frequency_hz) {
+double Engine::request_horizontal(double amplitude_m, double frequency_hz) {
   if (!std::isfinite(amplitude_m) || !std::isfinite(frequency_hz))
     throw std::invalid_argument("set_vibration: horizontal values must be finite numbers");
   const double f = frequency_hz > 0.0 ? frequency_hz : vibration().horizontal_frequency_hz;
@@ -145,7 +145,7 @@ void Engine::request_horizontal(double amplitude_m, double frequency_hz) {
   AxisChange change;
   change.omega_radps = 2.0 * kPi * f;
   change.amplitude_m = amplitude_m;
-  schedule_axis(false, change);
+  return schedule_axis(false, change);
 }
 
 std::optional<VibrationChange> Engine::pending_vibration() const {

@@ -32,44 +32,12 @@ constexpr double kSleepQuantumS = 0.004;     // pacing sleeps only when this far
 // reads a zero time as "no time yet" (ros::Time::isValid) and /clock is never 0.
 constexpr double kStartClockS = 1e-9;
 constexpr double kFeedbackPeriodS = 0.05;  // ~run_protocol feedback and checks, 20 Hz wall
-constexpr double kPi = 3.14159265358979323846;
 
 template <typename... Args>
 std::string format(const char* fmt, Args... args) {
   char buffer[768];
   std::snprintf(buffer, sizeof(buffer), fmt, args...);
   return buffer;
-}
-
-/// The engine's rules for horizontal shaking (Engine::request_horizontal, core/limits.hpp),
-/// checked before a ~set_vibration request touches the engine, so that a request with a
-/// vertical and a horizontal part is applied whole or not at all. "" when allowed.
-std::string check_horizontal(double amplitude_m, double frequency_hz) {
-  if (!limits::kHorizontalAmplitudeM.contains(amplitude_m))
-    return format("horizontal_amplitude_m = %g: must be %s (or < 0 to keep A_x)", amplitude_m,
-                  limits::kHorizontalAmplitudeM.text().c_str());
-  if (amplitude_m == 0.0) return "";
-  if (!limits::kFrequencyHz.contains(frequency_hz))
-    return format(
-        "horizontal_frequency_hz = %g: must be %s while horizontal_amplitude_m > 0 (<= 0 keeps "
-        "f_x)",
-        frequency_hz, limits::kFrequencyHz.text().c_str());
-  const double w = 2.0 * kPi * frequency_hz;
-  if (!(amplitude_m * w * w <= limits::kMaxHorizontalAccelMps2))
-    return format(
-        "horizontal acceleration A_x (2 pi f_x)^2 = %g m/s^2 (A_x = %g m, f_x = %g Hz): must be "
-        "<= %g",
-        amplitude_m * w * w, amplitude_m, frequency_hz, limits::kMaxHorizontalAccelMps2);
-  return "";
-}
-
-/// The next instant after t at which a steady axis passes its mean position (cos(phase) = 0).
-double next_mean_crossing(const FloorMotion& m, double t) {
-  const double w = m.omega(t);
-  if (!(m.amplitude(t) > 0.0) || !(w > 0.0)) return t;
-  const double phi = m.phase(t);
-  const double target = 0.5 * kPi + std::ceil((phi - 0.5 * kPi) / kPi) * kPi;
-  return t + (target - phi) / w;
 }
 
 std::string trim(const std::string& s) {
@@ -912,10 +880,11 @@ RequestReply BedNode::apply(Request& request) {
       const double f_x = request.e > 0.0 ? request.e : now.horizontal_frequency_hz;
       const bool vertical = request.kind == RequestKind::VibrationExact || !horizontal ||
                             request.a != 0.0 || request.b != 0.0 || request.c != 0.0;
-      if (horizontal) {
-        const std::string problem = check_horizontal(a_x, f_x);
-        if (!problem.empty()) {
-          reply.message = "refused: " + problem + "; nothing changed";
+      if (horizontal) {  // the engine's own check, before either part is applied
+        try {
+          engine_->check_horizontal(a_x, f_x);
+        } catch (const std::invalid_argument& e) {
+          reply.message = std::string("refused: ") + e.what() + "; nothing changed";
           break;
         }
       }
@@ -939,9 +908,7 @@ RequestReply BedNode::apply(Request& request) {
         }
         if (horizontal) {
           const bool ramping = engine_->horizontal().ramping();
-          const double t_x =
-              clock_offset_s_ + next_mean_crossing(engine_->horizontal(), engine_->time());
-          engine_->request_horizontal(a_x, f_x);
+          const double t_x = clock_offset_s_ + engine_->request_horizontal(a_x, f_x);
           if (!vertical) reply.applies_from_s = t_x;
           text +=
               (text.empty() ? "" : "; ") +

@@ -45,7 +45,12 @@ wait "$pid" || rc=$?
 [ "$rc" = 5 ] || fail "vanished folder: exit $rc, expected 5: $(tail -3 "$SCRATCH/vanish.err")"
 # (without the start line and the progress bar)
 tr '\r' '\n' < "$SCRATCH/vanish.err" | grep -v "^experiment: \|^\[[#.]*\] \|^ *$" > "$SCRATCH/vanish_last.err" || true
-one_io_error "$SCRATCH/vanish_last" "vanished folder" "stopped: the folder $V no longer exists"
+# Which line depends on the race with rm: when the run stops while rm is still deleting, the
+# folder still exists and the line is the ordinary fault's ("stopped, K finished trial(s)");
+# once it is gone, "no longer exists". Both are one I/O error line with exit 5, and the rerun
+# below must match the uninterrupted run either way.
+one_io_error "$SCRATCH/vanish_last" "vanished folder" \
+  "stopped: the folder $V no longer exists\|stopped, [0-9]* finished trial(s) are in the manifest"
 cp "$SCRATCH/vanish.out" "$SCRATCH/vanish_last.out"
 [ ! -e "$V" ] || fail "vanished folder: the run made it again: $(find "$V" | head)"
 "$BIN" "${ARGS[@]}" "${J2[@]}" --out "$V" > /dev/null 2> "$SCRATCH/vanish_resume.err" ||

@@ -241,9 +241,16 @@ class Engine {
   /// axis passes the mean position, keeping the f and A reached (so nothing jumps).
   void stop_protocol();
   /// Requests a horizontal shaking change (A_x [m], f_x [Hz]; f_x <= 0 keeps it), applied at
-  /// the next instant x_c = 0 (at once while A_x = 0). Throws std::invalid_argument naming
-  /// the range (limits::kHorizontalAmplitudeM, kFrequencyHz, kMaxHorizontalAccelMps2).
-  void request_horizontal(double amplitude_m, double frequency_hz);
+  /// the next instant x_c = 0 (at once while A_x = 0; after a running ramp). Returns that
+  /// engine time. Throws std::invalid_argument naming the range (check_horizontal).
+  double request_horizontal(double amplitude_m, double frequency_hz);
+  /// The horizontal shaking limits (limits::kHorizontalAmplitudeM, kFrequencyHz while
+  /// A_x > 0, kMaxHorizontalAccelMps2): throws std::invalid_argument "who: ..." naming the
+  /// value and the range. The one check that protocols, live requests and the node ask.
+  void check_horizontal(double amplitude_m, double frequency_hz,
+                        const char* who = "set_vibration") const {
+    check_horizontal_limits(amplitude_m, frequency_hz, who);
+  }
 
   /// Calls `observer` after every processed disk event (never for stale calendar entries).
   /// Costs one branch per event when unset. Pass {} to remove it.
