@@ -216,8 +216,13 @@ TEST(VibrobedFeatures, InsertedIntrudersHaveIdsAndAppearInIntruders) {
   std::lock_guard<std::mutex> lock(g_seen.mutex);
   EXPECT_EQ(g_seen.intruder_state.id, std::min(first.id, second.id));
   int compared = 0;
+  // Only where both subscriptions were connected: from the first ~intruder/state received (the
+  // two topics connect one after the other) to the last.
+  ASSERT_FALSE(g_seen.intruder_state_stamps.empty());
+  const std::uint64_t from = *g_seen.intruder_state_stamps.begin();
   for (const auto& a : g_seen.intruders) {
     if (a.header.stamp.toNSec() > g_seen.intruder_state.header.stamp.toNSec()) continue;
+    if (a.header.stamp.toNSec() < from) continue;
     EXPECT_EQ(g_seen.intruder_state_stamps.count(a.header.stamp.toNSec()), 1u)
         << "~intruders stamp " << a.header.stamp << " not a ~intruder/state stamp";
     ++compared;
