@@ -101,9 +101,10 @@ analysis::DiskSnapshot to_snapshot(const DiskState& d) {
 }
 }  // namespace
 
-RunSummary run_with_trajectory(const Scene& scene, double duration_s, double snapshot_every_s,
-                               std::vector<analysis::TrajectoryFrame>& frames,
-                               double& inserted_at_s) {
+RunSummary run_trajectory_frames(
+    const Scene& scene, double duration_s, double snapshot_every_s,
+    const std::function<void(const analysis::TrajectoryFrame&, const Engine&)>& on_frame,
+    double& inserted_at_s) {
   RunSummary s;
   s.scene_name = scene.name;
   s.seed = scene.seed;
@@ -116,19 +117,21 @@ RunSummary run_with_trajectory(const Scene& scene, double duration_s, double sna
   }
   const auto t0 = std::chrono::steady_clock::now();
   Engine engine(scene);
+  analysis::TrajectoryFrame f;  // reused: its granule vector keeps its capacity
   try {
     for (const auto& [t, with_granules] : instants) {
       engine.advance_to(t);
-      analysis::TrajectoryFrame f;
       f.t_s = engine.time();
       f.floor_y_m = engine.floor_y(engine.time());
       const std::optional<std::size_t> intruder = engine.intruder_index();
+      f.intruder.reset();
+      f.granules.clear();
       if (intruder) f.intruder = to_snapshot(engine.disk(*intruder));
       if (with_granules) {
         for (std::size_t i = 0; i < engine.num_disks(); ++i)
           if (!intruder || i != *intruder) f.granules.push_back(to_snapshot(engine.disk(i)));
       }
-      frames.push_back(std::move(f));
+      on_frame(f, engine);
     }
   } catch (const CollapseError& e) {
     s.completed = false;
@@ -138,6 +141,15 @@ RunSummary run_with_trajectory(const Scene& scene, double duration_s, double sna
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   inserted_at_s = engine.intruder_index() ? engine.intruder_inserted_at_s() : std::nan("");
   return s;
+}
+
+RunSummary run_with_trajectory(const Scene& scene, double duration_s, double snapshot_every_s,
+                               std::vector<analysis::TrajectoryFrame>& frames,
+                               double& inserted_at_s) {
+  return run_trajectory_frames(
+      scene, duration_s, snapshot_every_s,
+      [&frames](const analysis::TrajectoryFrame& f, const Engine&) { frames.push_back(f); },
+      inserted_at_s);
 }
 
 CheckedRun run_with_checks(const Scene& scene, double duration_s, double check_every_s) {

@@ -87,10 +87,6 @@ std::string csv_text(const std::vector<analysis::TrajectoryFrame>& frames, doubl
   return os.str();
 }
 
-analysis::DiskSnapshot to_snapshot(const DiskState& d) {
-  return {d.position_m.x(), d.position_m.y(), d.radius_m};
-}
-
 }  // namespace
 
 TrajectoryCsvStream::TrajectoryCsvStream(fs::path path, double container_width_m,
@@ -211,48 +207,18 @@ void TrajectoryCsvStream::commit(double insertion_time_s) {
 RunSummary run_with_trajectory_stream(const Scene& scene, double duration_s,
                                       double snapshot_every_s, TrajectoryCsvStream& out,
                                       const std::function<void(std::size_t)>& after_frame) {
-  RunSummary s;
-  s.scene_name = scene.name;
-  s.seed = scene.seed;
-  // The instants of run_with_trajectory (run_summary.cpp): every 1 / rate, snapshots marked.
-  const SampleSchedule every(0.0, duration_s, 1.0 / scene.intruder_rate_hz);
-  std::vector<std::pair<double, bool>> instants;
-  if (snapshot_every_s > 0) {
-    instants = merge_marked(every, SampleSchedule(0.0, duration_s, snapshot_every_s));
-  } else {
-    for (long k = 0; k < every.count(); ++k) instants.emplace_back(every.at(k), false);
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  Engine engine(scene);
-  analysis::TrajectoryFrame f;
-  try {
-    std::size_t k = 0;
-    for (const auto& [t, with_granules] : instants) {
-      engine.advance_to(t);
-      f.t_s = engine.time();
-      f.floor_y_m = engine.floor_y(engine.time());
-      const std::optional<std::size_t> intruder = engine.intruder_index();
-      f.intruder.reset();
-      f.granules.clear();
-      if (intruder) {
-        f.intruder = to_snapshot(engine.disk(*intruder));
-        out.set_insertion_time(engine.intruder_inserted_at_s());  // once: the header
-      }
-      if (with_granules) {
-        for (std::size_t i = 0; i < engine.num_disks(); ++i)
-          if (!intruder || i != *intruder) f.granules.push_back(to_snapshot(engine.disk(i)));
-      }
-      out.write(f);
-      if (after_frame) after_frame(k);
-      ++k;
-    }
-  } catch (const CollapseError& e) {
-    s.completed = false;
-    s.error = e.what();
-  }
-  fill_from_engine(s, engine,
-                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  out.commit(engine.intruder_index() ? engine.intruder_inserted_at_s() : std::nan(""));
+  std::size_t k = 0;
+  double inserted_at_s = std::nan("");
+  const RunSummary s = run_trajectory_frames(
+      scene, duration_s, snapshot_every_s,
+      [&](const analysis::TrajectoryFrame& f, const Engine& engine) {
+        if (f.intruder) out.set_insertion_time(engine.intruder_inserted_at_s());  // the header
+        out.write(f);
+        if (after_frame) after_frame(k);
+        ++k;
+      },
+      inserted_at_s);
+  out.commit(inserted_at_s);
   return s;
 }
 

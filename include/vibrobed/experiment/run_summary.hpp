@@ -1,6 +1,7 @@
 // Running a scene headless and summarising it (`vibrobed run`, text or JSON).
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <utility>
@@ -65,10 +66,18 @@ class IntruderBottoms {
   std::map<int, std::pair<double, long>> sums_;  // id -> (sum, count)
 };
 
-/// Runs the scene like run_scene() and records the frames of Fig. 1 on the way: floor and
+/// Runs the scene like run_scene() and makes the frames of Fig. 1 on the way: floor and
 /// intruder every 1 / output.intruder_rate_hz, the granules too every snapshot_every_s (0: never),
-/// from 0 to duration_s inclusive. `inserted_at_s`: the actual insertion time (it may wait for a
-/// free spot), NaN if none.
+/// from 0 to duration_s inclusive. Each frame goes to `on_frame(frame, engine)` as it is made
+/// (an exception from it ends the run; a watchdog stop ends it with summary.completed = false).
+/// `inserted_at_s`: the actual insertion time (it may wait for a free spot), NaN if none. The one
+/// frame maker of run_with_trajectory and run_with_trajectory_stream (trajectory.hpp).
+RunSummary run_trajectory_frames(
+    const Scene& scene, double duration_s, double snapshot_every_s,
+    const std::function<void(const analysis::TrajectoryFrame&, const Engine&)>& on_frame,
+    double& inserted_at_s);
+
+/// run_trajectory_frames, every frame kept in `frames`.
 RunSummary run_with_trajectory(const Scene& scene, double duration_s, double snapshot_every_s,
                                std::vector<analysis::TrajectoryFrame>& frames,
                                double& inserted_at_s);
