@@ -164,6 +164,8 @@ collapse:
 #     container's frame, diameter_ratio/2 < x_d0 < W/d0 - diameter_ratio/2.
 #   replaces: the granule it replaces: highest (default; the highest then, in flight),
 #     nearest (to the spot) or random (seeded by initial.seed and the id).
+#   inertia_factor: q in its moment of inertia I = q m a^2 [-]; default granule.inertia_factor;
+#     allowed (0, 1] (0.5: a uniform disk, 1: a ring).
 #   contact: {granule: {mu, beta0, e0}, wall: {mu, beta0, e0}}: its own contact parameters;
 #     keys left out take contact.intruder_granule / intruder_wall. Two intruders in contact
 #     use the mean of their granule parameters.

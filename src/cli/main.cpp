@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   vibrobed::cli::register_analyze(app);
   vibrobed::cli::register_wavelength(app);
   vibrobed::cli::register_tradeoff(app);
+  vibrobed::cli::register_select(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -266,7 +266,7 @@ bool Engine::insert_intruder(IntruderInfo& info) {
   d.theta = 0.0;
   d.radius = a;
   d.mass = p.mass_ratio * scene_.granule_mass_kg;
-  d.inertia = scene_.inertia_factor * d.mass * a * a;
+  d.inertia = p.inertia_factor.value_or(scene_.inertia_factor) * d.mass * a * a;
   d.inv_mass = 1.0 / d.mass;
   d.inv_inertia = 1.0 / d.inertia;
   d.intruder = true;

@@ -212,6 +212,7 @@ void validate_intruder_keys(const IntruderSpec& in, const std::string& prefix) {
   check(p + "mass_ratio", in.mass_ratio, carried(limits::kIntruderMassRatio));
   check(p + "height_d0", in.height_d0, above(0));
   if (in.x_d0) check(p + "x_d0", *in.x_d0, Range{});
+  if (in.inertia_factor) check(p + "inertia_factor", *in.inertia_factor, Range{0, true, 1, false});
 }
 
 void validate_intruder(const Scene& s, const IntruderSpec& in, const std::string& prefix) {

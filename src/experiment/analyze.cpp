@@ -27,6 +27,7 @@
 
 #include "vibrobed/analysis/csv.hpp"
 #include "vibrobed/analysis/diffusion_fit.hpp"
+#include "vibrobed/analysis/immobilization.hpp"
 #include "vibrobed/analysis/msd.hpp"
 #include "vibrobed/analysis/power_law_fit.hpp"
 #include "vibrobed/analysis/stability.hpp"
@@ -391,6 +392,14 @@ struct Analysis {
   an::PowerLaw stab_law;
   an::StabilityMap smap;
   an::StabilityMap smap_paper;
+  /// Held by a trough (+-lambda/4 over the fit window), per type in the order of `types`.
+  struct Immobile {
+    double mass_ratio = 0.0, diameter_ratio = 0.0;
+    an::ImmobileFraction held;
+    int not_covered = 0;  ///< trajectories too short for the window (not counted)
+  };
+  std::vector<Immobile> immobile;
+  an::HoldWindow hold;
 };
 
 /// Reads every trajectory file and the scene of the first one.
@@ -543,6 +552,24 @@ void fit_types(const AnalyzeOptions& opt, Analysis& a) {
                                msd, a.problems));
     if (msd) a.msd_records.push_back(std::move(*msd));
   }
+  // Held by a trough: the paper's +-lambda/4 criterion measured per trial over the fit window;
+  // the trough is the mean x over the window's first pattern period 2/f.
+  a.hold = {opt.fit_start_s, opt.fit_end_s, std::min(2.0 / a.f_hz, opt.fit_end_s - opt.fit_start_s)};
+  for (auto& [key, ty] : a.types) {
+    Analysis::Immobile im;
+    im.mass_ratio = ty.mass_ratio;
+    im.diameter_ratio = ty.diameter_ratio;
+    std::vector<an::Excursion> ex;
+    for (const an::Trajectory& traj : ty.trajectories) {
+      try {
+        ex.push_back(an::hold_excursion(traj, a.hold));
+      } catch (const std::invalid_argument&) {
+        ++im.not_covered;
+      }
+    }
+    im.held = an::immobile_fraction(ex, 0.25 * a.lambda_m);
+    a.immobile.push_back(im);
+  }
   // Per id and per segment, with bootstrap seeds of their own (the per-type ones unchanged).
   std::uint64_t index = 0;
   for (auto& [key, g] : a.ids) {
@@ -646,6 +673,22 @@ void write_tables(const AnalyzeOptions& opt, Analysis& a) {
                      [&](std::ostream& os) { an::write_fit_csv(os, a.fits); });
   an::write_csv_file((out / "stability.csv").string(),
                      [&](std::ostream& os) { an::write_stability_csv(os, a.smap); });
+  an::write_csv_file((out / "immobile.csv").string(), [&](std::ostream& os) {
+    os << "# vibrobed immobile csv v1\n"
+       << "# held by a trough: a trial is immobilized when |x(t) - x_ref| <= lambda/4 over the "
+          "whole hold window (t since insertion in [hold_start_s, hold_end_s]); x_ref = mean "
+          "unwrapped x over [hold_start_s, hold_start_s + ref_s]; interval: Wilson 95 %; "
+          "not_covered: trials too short for the window (not counted)\n"
+       << "mass_ratio,diameter_ratio,trials,immobilized,fraction,lo95,hi95,"
+          "median_max_excursion_m,not_covered,lambda_m,half_width_m,hold_start_s,hold_end_s,"
+          "ref_s\n";
+    for (const Analysis::Immobile& im : a.immobile)
+      os << fmt::format("{:g},{:g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:g},{:g},{:g}\n",
+                        im.mass_ratio, im.diameter_ratio, im.held.trials, im.held.immobilized,
+                        im.held.fraction, im.held.lo95, im.held.hi95, im.held.median_excursion_m,
+                        im.not_covered, a.lambda_m, 0.25 * a.lambda_m, a.hold.start_s,
+                        a.hold.end_s, a.hold.ref_s);
+  });
   const std::vector<std::string> id_key{"id"};
   an::write_csv_file((out / "msd_by_id.csv").string(), [&](std::ostream& os) {
     an::write_keyed_msd_csv(os, "msd_by_id",
@@ -848,6 +891,18 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
       }
     line(fmt::format("  measured D: {} of {} types satisfy D <= D_max", measured_stable, measured));
   }
+  line(fmt::format(
+      "  held by a trough (immobile.csv): |x - x_ref| <= lambda/4 = {:g} d0 over [{:g}, {:g}] s "
+      "since insertion, x_ref over the first {:g} s:",
+      0.25 * a.lambda_m / a.d0, a.hold.start_s, a.hold.end_s, a.hold.ref_s));
+  for (const Analysis::Immobile& im : a.immobile)
+    line(fmt::format("    m/m0 = {:g}, d/d0 = {:g}: {} of {} trials immobilized ({:.2f}, 95 % "
+                     "[{:.2f}, {:.2f}]), median max excursion {:.2f} d0{}",
+                     im.mass_ratio, im.diameter_ratio, im.held.immobilized, im.held.trials,
+                     im.held.fraction, im.held.lo95, im.held.hi95,
+                     im.held.median_excursion_m / a.d0,
+                     im.not_covered ? fmt::format(" ({} too short, not counted)", im.not_covered)
+                                    : std::string()));
   line("");
   line(fmt::format("Per intruder id ({} group(s); diffusion_by_id.csv, msd_by_id.csv):",
                    a.id_rows.size()));
@@ -887,7 +942,7 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
   for (const std::string& n : a.segment_notes) line("note: " + n);
   line("");
   line(fmt::format(
-      "files: {}/{{msd,diffusion,fit,stability}}.csv, {{msd,diffusion}}_by_{{id,segment}}.csv, "
+      "files: {}/{{msd,diffusion,fit,stability,immobile}}.csv, {{msd,diffusion}}_by_{{id,segment}}.csv, "
       "report.txt (CSV in SI units)",
       opt.out));
   return rep;
@@ -916,7 +971,7 @@ void analyze_ensemble(const AnalyzeOptions& opt) {
       throw std::runtime_error(fmt::format("cannot write '{}' (disk full?)", report.string()));
     publish_folder(
         staged.out, opt.out,
-        {"msd.csv", "diffusion.csv", "fit.csv", "stability.csv", "msd_by_id.csv",
+        {"msd.csv", "diffusion.csv", "fit.csv", "stability.csv", "immobile.csv", "msd_by_id.csv",
          "diffusion_by_id.csv", "msd_by_segment.csv", "diffusion_by_segment.csv", "report.txt"},
         "report.txt");
   } catch (...) {

@@ -232,6 +232,9 @@ const std::vector<ItemField<IntruderSpec>>& intruder_fields() {
          return "expected highest, nearest or random, got \"" + one_line(text) + "\"";
        },
        [](const IntruderSpec& t) -> std::string { return replace_rule_text(t.replaces); }},
+      {"inertia_factor", "a finite number in (0, 1]",
+       "q in its I = q m a^2, default granule.inertia_factor [-]",
+       VIBROBED_ITEM_OPTIONAL(IntruderSpec, inertia_factor)},
       {"contact.granule.mu", "a finite number in [0, 2]", "own intruder-granule friction [-]",
        VIBROBED_ITEM_CONTACT(IntruderSpec, granule_contact, mu)},
       {"contact.granule.beta0", "a finite number in [-1, 1]", "own tangential restitution cap [-]",

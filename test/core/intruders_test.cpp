@@ -33,6 +33,7 @@ TEST(SeveralIntruders, IdsPositionsRemovalAndTheEnergyBooks) {
   s.intruders = {intruder(5, 1, 0.3, 10), intruder(9, 4, 0.35, 30), intruder(3, 2, 0.4, 50)};
   s.intruders[1].replaces = ReplaceRule::Nearest;
   s.intruders[2].replaces = ReplaceRule::Random;
+  s.intruders[1].inertia_factor = 1.0;  // a ring; the others take granule.inertia_factor
   Engine e(s);
   ASSERT_EQ(e.intruders().size(), 3u);
   e.advance_to(0.6);
@@ -47,6 +48,8 @@ TEST(SeveralIntruders, IdsPositionsRemovalAndTheEnergyBooks) {
     EXPECT_EQ(d.intruder_id, in.id);
     EXPECT_DOUBLE_EQ(d.radius_m, 0.5 * in.spec.diameter_ratio * d0);
     EXPECT_DOUBLE_EQ(d.mass_kg, in.spec.mass_ratio * s.granule_mass_kg);
+    const double q = in.id == 1 ? 1.0 : s.inertia_factor;
+    EXPECT_DOUBLE_EQ(d.inertia_kgm2, q * d.mass_kg * d.radius_m * d.radius_m);
   }
   EXPECT_EQ(present, 3);
   EXPECT_EQ(e.intruders()[0].id, 0);

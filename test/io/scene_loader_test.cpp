@@ -65,6 +65,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
     EXPECT_EQ(x.height_d0, y.height_d0);
     EXPECT_EQ(x.x_d0, y.x_d0);
     EXPECT_EQ(x.replaces, y.replaces);
+    EXPECT_EQ(x.inertia_factor, y.inertia_factor);
     ASSERT_EQ(x.granule_contact.has_value(), y.granule_contact.has_value());
     if (x.granule_contact) {
       EXPECT_EQ(x.granule_contact->mu, y.granule_contact->mu);
@@ -212,6 +213,7 @@ TEST(SceneRoundTrip, EveryFieldChanged) {
   IntruderSpec b = a;
   b.x_d0 = 4.25;
   b.replaces = ReplaceRule::Random;
+  b.inertia_factor = 0.875;
   b.granule_contact = ContactParams{0.7, -0.5, 0.25};
   b.wall_contact = ContactParams{0.1, 0.0, 1.0};
   s.intruders = {a, b};

@@ -64,6 +64,9 @@ struct IntruderSpec {
   double height_d0 = 40;       ///< centre height above the mean floor, in d0 [-]
   std::optional<double> x_d0;  ///< centre x, in d0 [-]; unset: W/2
   ReplaceRule replaces = ReplaceRule::Highest;
+  /// q in its moment of inertia I = q m a^2 [-]; unset: granule.inertia_factor (a sensitivity
+  /// knob: the paper does not give the intruder's inertia).
+  std::optional<double> inertia_factor;
   /// Its own contact parameters; unset: the scene's contact.intruder_granule / intruder_wall.
   std::optional<ContactParams> granule_contact, wall_contact;
 };
