@@ -10,7 +10,9 @@
 #   4. the figures (scripts/manipulation_figures.py).
 # Usage: bash scripts/manipulation.sh [STEPS ("1 2 3 4")] [RUNS_DIR (/work/runs/manipulation)]
 #        VIBROBED=/path/to/vibrobed ...  (that binary; default build-release/devel/bin/vibrobed)
-#        TRIALS=20 JOBS=0 FREQS="6 8 10 12 15 20" GAMMAS="2.5 3.6 5" ...
+#        TRIALS=20 JOBS=0 FREQS="6 8 10 12 15 20" GAMMAS="2.5 3.6 5" DIAMETERS=3,7,15,23
+#        MASSES=1,2,4,8 WL_DURATION=10 RES=docs/results/manipulation IMAGES=docs/images ...
+#        (the small versions in test/cli/manipulation_map_test.sh set these)
 # Results (CSV, reports, /usr/bin/time -v logs) go to docs/results/manipulation/, the figures to
 # docs/images/; the trial files stay in RUNS_DIR. Every step is resumable (experiment's manifest).
 set -eo pipefail
@@ -23,8 +25,12 @@ TRIALS=${TRIALS:-20}
 JOBS=${JOBS:-0}
 FREQS=${FREQS:-"6 8 10 12 15 20"}
 GAMMAS=${GAMMAS:-"2.5 3.6 5"}
-RES=docs/results/manipulation
-mkdir -p "$RUNS" "$RES" docs/images
+DIAMETERS=${DIAMETERS:-3,7,15,23}
+MASSES=${MASSES:-1,2,4,8}
+WL_DURATION=${WL_DURATION:-10}
+RES=${RES:-docs/results/manipulation}
+IMAGES=${IMAGES:-docs/images}
+mkdir -p "$RUNS" "$RES" "$IMAGES"
 has() { [[ " $STEPS " == *" $1 "* ]]; }
 timed() {  # timed LOG COMMAND...: /usr/bin/time -v into LOG; experiment's 3 (failed trials) is allowed
   local log=$1
@@ -42,18 +48,18 @@ if has 1; then
   for g in $GAMMAS; do
     mkdir -p "$RES/map/wavelength_aperiodic_g$g" "$RES/map/wavelength_periodic_g$g"
     timed "$RES/map/wavelength_aperiodic_g$g/wavelength.time" "$B" wavelength --scene config/wavelength.yaml \
-      --set vibration.gamma=$g --frequencies "$(comma $FREQS)" --gammas $g --counts 600 --duration 10 \
+      --set vibration.gamma=$g --frequencies "$(comma $FREQS)" --gammas $g --counts 600 --duration $WL_DURATION \
       --jobs $JOBS --out "$RES/map/wavelength_aperiodic_g$g"
     timed "$RES/map/wavelength_periodic_g$g/wavelength.time" "$B" wavelength --scene config/main_experiment.yaml \
       --set intruder.enabled=false --set vibration.gamma=$g --frequencies "$(comma $FREQS)" --gammas $g \
-      --counts 180 --duration 10 --jobs $JOBS --out "$RES/map/wavelength_periodic_g$g"
+      --counts 180 --duration $WL_DURATION --jobs $JOBS --out "$RES/map/wavelength_periodic_g$g"
   done
   for g in $GAMMAS; do
     for f in $FREQS; do
       c=f${f}_g${g}
       mkdir -p "$RES/map/$c"
       timed "$RES/map/$c/experiment.time" "$B" experiment --scene config/main_experiment.yaml \
-        --trials $TRIALS --diameters 3,7,15,23 --masses 1,2,4,8 --jobs $JOBS \
+        --trials $TRIALS --diameters $DIAMETERS --masses $MASSES --jobs $JOBS \
         --set vibration.frequency_hz=$f --set vibration.gamma=$g --out "$RUNS/map/$c"
       cp "$RUNS/map/$c/failures.txt" "$RES/map/$c/failures.txt" 2> /dev/null || true
       # lambda = W = 30 d0 (the periodic box's fundamental, analyze's default); the verdict
@@ -65,10 +71,17 @@ fi
 
 if has 2; then
   SEL_FREQS=${SEL_FREQS:-"$FREQS"}
-  mkdir -p "$RES/selectivity"
-  # lambda/4 with lambda = W/2 = 30 d0 of this W = 60 d0 box (its pattern, docs/manipulation.md).
+  # The pattern of the W = 60 d0 bed (config/selectivity.yaml without its intruders): its
+  # stroboscopic lambda is W/2 = 30 d0 at 8-12 Hz and W at 6 Hz; none is significant at 15 and
+  # 20 Hz, where the criterion keeps lambda = 30 d0 (docs/manipulation.md).
+  mkdir -p "$RES/selectivity/wavelength"
+  timed "$RES/selectivity/wavelength/wavelength.time" "$B" wavelength --scene config/main_experiment.yaml \
+    --set intruder.enabled=false --set container.width_d0=60 --set granule.count=360 \
+    --frequencies "$(comma $FREQS)" --gammas 3.6 --counts 360 --duration $WL_DURATION --jobs $JOBS \
+    --out "$RES/selectivity/wavelength"
   timed "$RES/selectivity/select.time" "$B" select --scene config/selectivity.yaml \
     --pairs ${SEL_PAIRS:-15x8/3x1,23x8/7x1,3x8/23x1} --frequencies "$(comma $SEL_FREQS)" \
+    --wavelengths "$(comma ${SEL_LAMBDAS:-60 30 30 30 30 30})" \
     --gammas "$(comma ${SEL_GAMMAS:-2.5 3.6 5})" --trials ${SEL_TRIALS:-20} --solo --jobs $JOBS \
     --out "$RES/selectivity"
   mkdir -p "$RES/selectivity_horizontal"
@@ -106,5 +119,5 @@ if has 3; then
 fi
 
 if has 4; then
-  python3 scripts/manipulation_figures.py "$RES" docs/images
+  python3 scripts/manipulation_figures.py "$RES" "$IMAGES"
 fi

@@ -128,7 +128,9 @@ def map_tables(res, img, missing):
     diams = sorted({s["diameter_ratio"] for s in summary})
     styles = {2.5: ":", 3.6: "-", 5.0: "--"}
     # D against f per type: one panel per diameter, a colour per mass, a line style per Gamma.
-    fig, axes = plt.subplots(1, len(diams), figsize=(4 * len(diams), 4), sharey=True)
+    fig, axes = plt.subplots(1, len(diams), figsize=(4 * len(diams), 4), sharey=True,
+                             squeeze=False)
+    axes = axes[0]
     for ax, dd in zip(axes, diams):
         for mi, m in enumerate(masses):
             for g in gammas:
@@ -157,7 +159,8 @@ def map_tables(res, img, missing):
     # Stable region in (m, d) per f at Gamma = 3.6 (measured D against D_max with lambda = W).
     g0 = 3.6 if 3.6 in gammas else gammas[0]
     fs = sorted({s["frequency_hz"] for s in summary if s["gamma"] == g0})
-    fig, axes = plt.subplots(1, len(fs), figsize=(2.6 * len(fs), 3), sharey=True)
+    fig, axes = plt.subplots(1, len(fs), figsize=(2.6 * len(fs), 3), sharey=True, squeeze=False)
+    axes = axes[0]
     for ax, f in zip(axes, fs):
         for s in summary:
             if s["gamma"] != g0 or s["frequency_hz"] != f:
