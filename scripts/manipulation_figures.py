@@ -59,6 +59,20 @@ def conditions(res):
     return sorted(out)
 
 
+def box_wavelengths(res):
+    """{(f, gamma): lambda [m]} of the periodic W = 30 d0 box: twice the time-averaged h(x)'s
+    peak (the time average sees lambda/2 of the f/2 pattern, docs/reproduction.md); its
+    stroboscopic lambda = W is beyond the autocorrelation's lags (< W). nan: no pattern."""
+    lam = {}
+    for path in glob.glob(os.path.join(res, "map", "wavelength_periodic_g*", "wavelength.csv")):
+        rows, _ = read_csv(path)
+        for r in rows:
+            if r["sweep"] == "f":
+                v = 2 * num(r["lambda_time_avg_m"])
+                lam[(num(r["f_hz"]), num(r["gamma"]))] = v if v >= 5 * D0 else float("nan")
+    return lam
+
+
 def wavelengths(res, kind):
     """{(f, gamma): stroboscopic lambda [m] (nan: no significant pattern)} of one box."""
     lam = {}
@@ -66,7 +80,10 @@ def wavelengths(res, kind):
         rows, _ = read_csv(path)
         for r in rows:
             if r["sweep"] == "f":
-                lam[(num(r["f_hz"]), num(r["gamma"]))] = num(r["lambda_strobe_m"])
+                v = num(r["lambda_strobe_m"])
+                # Peaks below 5 d0 are the packing order of neighbouring disks at the smallest
+                # lags, not a pattern (docs/reproduction.md): no pattern.
+                lam[(num(r["f_hz"]), num(r["gamma"]))] = v if v >= 5 * D0 else float("nan")
     return lam
 
 
@@ -76,7 +93,7 @@ def map_tables(res, img, missing):
         missing.append("map/f*_g*/diffusion.csv")
         return
     lam_free = wavelengths(res, "aperiodic")
-    lam_box = wavelengths(res, "periodic")
+    lam_box = box_wavelengths(res)
     summary, exps = [], []
     for f, g, d in conds:
         rows, meta = read_csv(os.path.join(d, "diffusion.csv"))
@@ -97,7 +114,7 @@ def map_tables(res, img, missing):
                 "held_fraction": num(h.get("fraction")), "held_lo95": num(h.get("lo95")),
                 "held_hi95": num(h.get("hi95")),
                 "mean_bottom_height_m": num(r["mean_bottom_height_m"]),
-                "lambda_box_strobe_m": lb, "lambda_free_strobe_m": lf, "W_m": W,
+                "lambda_box_m": lb, "lambda_free_strobe_m": lf, "W_m": W,
                 # Eq. 9 as derived: D <= f lambda^2 / 8; the periodic box's pattern is lambda = W.
                 "stable_lambda_W": int(D <= f * W * W / 8) if D == D else "",
                 "stable_lambda_free": (int(D <= f * lf * lf / 8) if lf == lf and D == D
@@ -114,9 +131,10 @@ def map_tables(res, img, missing):
     write_rows(os.path.join(res, "map", "summary.csv"), summary,
                "# vibrobed manipulation map summary v1\n# every (f, Gamma, m, d): D (bootstrap "
                "stderr), fraction of trials held within +-lambda/4 (lambda = W = 30 d0) over "
-               "[0.2, 1.4] s since insertion (Wilson 95 %), the stroboscopic lambda measured in "
-               "the periodic W = 30 d0 box and in the aperiodic W = 100 d0 box (nan: no "
-               "significant pattern), and Eq. 9 (D <= f lambda^2 / 8) with lambda = W and with "
+               "[0.2, 1.4] s since insertion (Wilson 95 %), lambda in the periodic W = 30 d0 box "
+               "(twice the time-averaged peak) and the stroboscopic lambda of the aperiodic "
+               "W = 100 d0 box (nan: no significant pattern; peaks below 5 d0, the packing "
+               "order, count as none), and Eq. 9 (D <= f lambda^2 / 8) with lambda = W and with "
                "the free lambda\n")
     write_rows(os.path.join(res, "map", "exponents.csv"), exps,
                "# vibrobed manipulation map exponents v1\n# Eq. 8 D = k (m/m0)^alpha "
