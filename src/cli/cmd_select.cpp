@@ -25,8 +25,8 @@ experiment::IntruderType parse_type(const std::string& text) {
   const double d = x == std::string::npos ? std::nan("") : strict_double(text.substr(0, x));
   const double m = x == std::string::npos ? std::nan("") : strict_double(text.substr(x + 1));
   if (!(std::isfinite(d) && std::isfinite(m) && d > 0 && m > 0))
-    throw std::invalid_argument(fmt::format(
-        "--pairs: '{}' is not a type DxM (d/d0 x m/m0, both > 0, e.g. 15x8)", text));
+    throw std::invalid_argument(
+        fmt::format("--pairs: '{}' is not a type DxM (d/d0 x m/m0, both > 0, e.g. 15x8)", text));
   return {d, m};
 }
 
@@ -61,7 +61,8 @@ void register_select(CLI::App& app) {
   cmd->add_option("--pairs", opt->pairs,
                   "Pairs A/B of types DxM (d/d0 x m/m0), comma-separated, e.g. 15x8/3x1,23x8/7x1")
       ->capture_default_str();
-  cmd->add_option("--frequencies", opt->frequencies, "f values, Hz (grid with --gammas, --horizontal)")
+  cmd->add_option("--frequencies", opt->frequencies,
+                  "f values, Hz (grid with --gammas, --horizontal)")
       ->capture_default_str();
   cmd->add_option("--gammas", opt->gammas, "Gamma values")->capture_default_str();
   cmd->add_option("--horizontal", opt->horizontal,

@@ -10,6 +10,6 @@ void register_experiment(CLI::App& app);  // cmd_experiment.cpp: the paper's int
 void register_analyze(CLI::App& app);     // cmd_analyze.cpp: MSD, D, power law from bags
 void register_wavelength(CLI::App& app);  // cmd_wavelength.cpp: lambda against f, Gamma, N
 void register_tradeoff(CLI::App& app);    // cmd_tradeoff.cpp: accuracy knobs, cost and error
-void register_select(CLI::App& app);      // cmd_select.cpp: two intruders, which setting holds which
+void register_select(CLI::App& app);  // cmd_select.cpp: two intruders, which setting holds which
 
 }  // namespace vibrobed::cli

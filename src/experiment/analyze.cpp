@@ -554,7 +554,8 @@ void fit_types(const AnalyzeOptions& opt, Analysis& a) {
   }
   // Held by a trough: the paper's +-lambda/4 criterion measured per trial over the fit window;
   // the trough is the mean x over the window's first pattern period 2/f.
-  a.hold = {opt.fit_start_s, opt.fit_end_s, std::min(2.0 / a.f_hz, opt.fit_end_s - opt.fit_start_s)};
+  a.hold = {opt.fit_start_s, opt.fit_end_s,
+            std::min(2.0 / a.f_hz, opt.fit_end_s - opt.fit_start_s)};
   for (auto& [key, ty] : a.types) {
     Analysis::Immobile im;
     im.mass_ratio = ty.mass_ratio;
@@ -683,11 +684,11 @@ void write_tables(const AnalyzeOptions& opt, Analysis& a) {
           "median_max_excursion_m,not_covered,lambda_m,half_width_m,hold_start_s,hold_end_s,"
           "ref_s\n";
     for (const Analysis::Immobile& im : a.immobile)
-      os << fmt::format("{:g},{:g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:g},{:g},{:g}\n",
-                        im.mass_ratio, im.diameter_ratio, im.held.trials, im.held.immobilized,
-                        im.held.fraction, im.held.lo95, im.held.hi95, im.held.median_excursion_m,
-                        im.not_covered, a.lambda_m, 0.25 * a.lambda_m, a.hold.start_s,
-                        a.hold.end_s, a.hold.ref_s);
+      os << fmt::format(
+          "{:g},{:g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:g},{:g},{:g}\n",
+          im.mass_ratio, im.diameter_ratio, im.held.trials, im.held.immobilized, im.held.fraction,
+          im.held.lo95, im.held.hi95, im.held.median_excursion_m, im.not_covered, a.lambda_m,
+          0.25 * a.lambda_m, a.hold.start_s, a.hold.end_s, a.hold.ref_s);
   });
   const std::vector<std::string> id_key{"id"};
   an::write_csv_file((out / "msd_by_id.csv").string(), [&](std::ostream& os) {
@@ -896,13 +897,13 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
       "since insertion, x_ref over the first {:g} s:",
       0.25 * a.lambda_m / a.d0, a.hold.start_s, a.hold.end_s, a.hold.ref_s));
   for (const Analysis::Immobile& im : a.immobile)
-    line(fmt::format("    m/m0 = {:g}, d/d0 = {:g}: {} of {} trials immobilized ({:.2f}, 95 % "
-                     "[{:.2f}, {:.2f}]), median max excursion {:.2f} d0{}",
-                     im.mass_ratio, im.diameter_ratio, im.held.immobilized, im.held.trials,
-                     im.held.fraction, im.held.lo95, im.held.hi95,
-                     im.held.median_excursion_m / a.d0,
-                     im.not_covered ? fmt::format(" ({} too short, not counted)", im.not_covered)
-                                    : std::string()));
+    line(
+        fmt::format("    m/m0 = {:g}, d/d0 = {:g}: {} of {} trials immobilized ({:.2f}, 95 % "
+                    "[{:.2f}, {:.2f}]), median max excursion {:.2f} d0{}",
+                    im.mass_ratio, im.diameter_ratio, im.held.immobilized, im.held.trials,
+                    im.held.fraction, im.held.lo95, im.held.hi95, im.held.median_excursion_m / a.d0,
+                    im.not_covered ? fmt::format(" ({} too short, not counted)", im.not_covered)
+                                   : std::string()));
   line("");
   line(fmt::format("Per intruder id ({} group(s); diffusion_by_id.csv, msd_by_id.csv):",
                    a.id_rows.size()));
@@ -941,10 +942,11 @@ std::string make_report(const AnalyzeOptions& opt, Analysis& a) {
   for (const std::string& p : a.segment_problems) line("problem: " + p);
   for (const std::string& n : a.segment_notes) line("note: " + n);
   line("");
-  line(fmt::format(
-      "files: {}/{{msd,diffusion,fit,stability,immobile}}.csv, {{msd,diffusion}}_by_{{id,segment}}.csv, "
-      "report.txt (CSV in SI units)",
-      opt.out));
+  line(
+      fmt::format("files: {}/{{msd,diffusion,fit,stability,immobile}}.csv, "
+                  "{{msd,diffusion}}_by_{{id,segment}}.csv, "
+                  "report.txt (CSV in SI units)",
+                  opt.out));
   return rep;
 }
 

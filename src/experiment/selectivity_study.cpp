@@ -31,7 +31,9 @@ namespace {
 
 // Which intruders a run holds: both (the measurement) or one alone (the inference).
 enum class Mode { Pair, AAlone, BAlone };
-const char* mode_name(Mode m) { return m == Mode::Pair ? "pair" : m == Mode::AAlone ? "A_alone" : "B_alone"; }
+const char* mode_name(Mode m) {
+  return m == Mode::Pair ? "pair" : m == Mode::AAlone ? "A_alone" : "B_alone";
+}
 
 struct Run {
   std::size_t setting = 0, pair = 0;
@@ -125,8 +127,8 @@ RunResult simulate(const SelectivityOptions& opt, const Run& r) {
       const double end = duration - inserted[id];
       an::HoldWindow w{opt.hold_start_s, end, std::min(ref, end - opt.hold_start_s)};
       if (!(end - opt.hold_start_s > 0))
-        throw CollapseError(fmt::format("intruder {} inserted at {:g} s: no hold window left", id,
-                                        inserted[id]));
+        throw CollapseError(
+            fmt::format("intruder {} inserted at {:g} s: no hold window left", id, inserted[id]));
       // Samples end at the last multiple of the sample period before the end.
       w.end_s = std::min(w.end_s, traj[id].back().t_s);
       Outcome o{true, an::hold_excursion(traj[id], w), inserted[id]};
@@ -217,11 +219,11 @@ int selectivity_study(const SelectivityOptions& opt) {
     Tally& t = tally[{r.setting, r.pair, static_cast<int>(r.mode)}];
     if (res.failed) {
       ++t.failed;
-      failures.push_back(fmt::format("setting {} (f = {:g} Hz, Gamma = {:g}, A_x = {:g} m), pair "
-                                     "{}/{}, {}, trial {}, seed {}: {}",
-                                     r.setting, st.frequency_hz, st.gamma,
-                                     st.horizontal_amplitude_m, type_text(A), type_text(B),
-                                     mode_name(r.mode), r.trial, res.seed, res.error));
+      failures.push_back(
+          fmt::format("setting {} (f = {:g} Hz, Gamma = {:g}, A_x = {:g} m), pair "
+                      "{}/{}, {}, trial {}, seed {}: {}",
+                      r.setting, st.frequency_hz, st.gamma, st.horizontal_amplitude_m, type_text(A),
+                      type_text(B), mode_name(r.mode), r.trial, res.seed, res.error));
       continue;
     }
     const double h = 0.25 * st.wavelength_m;
@@ -255,13 +257,14 @@ int selectivity_study(const SelectivityOptions& opt) {
       "b_only,neither,select_a,select_a_lo95,select_a_hi95,select_b,select_b_lo95,"
       "select_b_hi95,median_excursion_a_m,median_excursion_b_m\n";
   std::string rep = "vibrobed select report\n";
-  rep += fmt::format("scene: {} (W = {:g} d0, N = {}, periodic_x = {}), duration {:g} s, hold: "
-                     "from {:g} s after each insertion to the end, held = within +-lambda/4 of "
-                     "the trough (mean x over the first 2/f of the hold)\n",
-                     opt.scene_file, opt.base.width_d0, opt.base.num_granules,
-                     opt.base.periodic_x ? "true" : "false", duration_of(opt), opt.hold_start_s);
-  rep += fmt::format("trials per setting and pair: {}, master seed {}; command: {}\n\n",
-                     opt.trials, opt.master_seed, opt.command_line);
+  rep += fmt::format(
+      "scene: {} (W = {:g} d0, N = {}, periodic_x = {}), duration {:g} s, hold: "
+      "from {:g} s after each insertion to the end, held = within +-lambda/4 of "
+      "the trough (mean x over the first 2/f of the hold)\n",
+      opt.scene_file, opt.base.width_d0, opt.base.num_granules,
+      opt.base.periodic_x ? "true" : "false", duration_of(opt), opt.hold_start_s);
+  rep += fmt::format("trials per setting and pair: {}, master seed {}; command: {}\n\n", opt.trials,
+                     opt.master_seed, opt.command_line);
   // Best setting per pair and direction (same bed), by the lower end of the interval.
   struct Best {
     double lo = -1, p = 0;
@@ -273,7 +276,8 @@ int selectivity_study(const SelectivityOptions& opt) {
     const SelectivitySetting& st = opt.settings[s];
     const auto& [A, B] = opt.pairs[p];
     const double h = 0.25 * st.wavelength_m;
-    const an::ImmobileFraction fa = an::immobile_fraction(t.a, h), fb = an::immobile_fraction(t.b, h);
+    const an::ImmobileFraction fa = an::immobile_fraction(t.a, h),
+                               fb = an::immobile_fraction(t.b, h);
     const Mode mode = static_cast<Mode>(m);
     if (mode == Mode::BAlone) continue;  // reported with A alone
     const char* mname = mode == Mode::Pair ? "pair" : "solo";
@@ -333,16 +337,17 @@ int selectivity_study(const SelectivityOptions& opt) {
         "{:>3} {:>6g} {:>5g} {:>8.3g} {:>7.3g} {:>15} {:>5} {:>6} {:>5.2f} [{:.2f},{:.2f}] "
         "{:>5.2f} [{:.2f},{:.2f}] {:>9} {:>9}\n",
         s, st.frequency_hz, st.gamma, st.horizontal_amplitude_m / d0, st.wavelength_m / d0,
-        type_text(A) + "/" + type_text(B), pair ? "pair" : "solo", n, fa.fraction, fa.lo95,
-        fa.hi95, fb.fraction, fb.lo95, fb.hi95,
+        type_text(A) + "/" + type_text(B), pair ? "pair" : "solo", n, fa.fraction, fa.lo95, fa.hi95,
+        fb.fraction, fb.lo95, fb.hi95,
         pair ? fmt::format("{:.2f}", n ? double(t.a_only) / n : NAN)
              : fmt::format("~{:.2f}", fa.fraction * (1 - fb.fraction)),
         pair ? fmt::format("{:.2f}", n ? double(t.b_only) / n : NAN)
              : fmt::format("~{:.2f}", fb.fraction * (1 - fa.fraction)));
   }
-  rep += "\n(A-only: A held and B free in the same bed; solo rows: ~ the product inferred from "
-         "separate runs)\n\nBest setting per pair (same bed; by the lower end of the 95 % "
-         "interval):\n";
+  rep +=
+      "\n(A-only: A held and B free in the same bed; solo rows: ~ the product inferred from "
+      "separate runs)\n\nBest setting per pair (same bed; by the lower end of the 95 % "
+      "interval):\n";
   for (const auto& [p, bb] : best) {
     const auto& [A, B] = opt.pairs[p];
     for (int dir = 0; dir < 2; ++dir) {
@@ -375,8 +380,7 @@ int selectivity_study(const SelectivityOptions& opt) {
     write("selectivity.csv", csv);
     write("trials.csv", trials_csv);
     write("report.txt", rep);
-    publish_folder(staged, opt.out, {"selectivity.csv", "trials.csv", "report.txt"},
-                   "report.txt");
+    publish_folder(staged, opt.out, {"selectivity.csv", "trials.csv", "report.txt"}, "report.txt");
   } catch (...) {
     std::error_code ec;
     fs::remove_all(staged, ec);

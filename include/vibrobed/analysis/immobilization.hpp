@@ -21,9 +21,9 @@ struct HoldWindow {
 };
 
 struct Excursion {
-  double x_ref_m = 0.0;            ///< the trough: mean unwrapped x over the reference window
-  double max_excursion_m = 0.0;    ///< max |x - x_ref| over the hold window
-  double net_displacement_m = 0.0; ///< x(end) - x(start) of the hold window
+  double x_ref_m = 0.0;             ///< the trough: mean unwrapped x over the reference window
+  double max_excursion_m = 0.0;     ///< max |x - x_ref| over the hold window
+  double net_displacement_m = 0.0;  ///< x(end) - x(start) of the hold window
 };
 
 /// The excursion of one trajectory (times since insertion, x unwrapped). Throws
@@ -39,9 +39,9 @@ std::pair<double, double> wilson_interval(int k, int n, double z = 1.96);
 struct ImmobileFraction {
   int trials = 0;
   int immobilized = 0;
-  double fraction = 0.0;               ///< immobilized / trials (NaN when no trial)
-  double lo95 = 0.0, hi95 = 1.0;       ///< Wilson 95 % interval
-  double median_excursion_m = 0.0;     ///< NaN when no trial
+  double fraction = 0.0;            ///< immobilized / trials (NaN when no trial)
+  double lo95 = 0.0, hi95 = 1.0;    ///< Wilson 95 % interval
+  double median_excursion_m = 0.0;  ///< NaN when no trial
 };
 
 /// Counts the excursions with max_excursion_m <= half_width_m.

@@ -36,7 +36,7 @@ struct SelectivityOptions {
   std::vector<SelectivitySetting> settings;
   int trials = 20;
   std::uint64_t master_seed = 1;
-  double duration_s = -1.0;  ///< <= 0: the scene's run.duration_s
+  double duration_s = -1.0;   ///< <= 0: the scene's run.duration_s
   double hold_start_s = 0.2;  ///< after each intruder's insertion; the hold ends at the run's end
   bool solo = false;          ///< also run A alone and B alone in the same bed
   int jobs = 0;
