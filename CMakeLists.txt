@@ -39,7 +39,7 @@ endif()
 if(VIBROBED_WITH_ROS)
   find_package(catkin REQUIRED COMPONENTS
     roscpp rosbag std_msgs std_srvs geometry_msgs visualization_msgs rosgraph_msgs
-    message_generation dynamic_reconfigure actionlib actionlib_msgs tf2_ros)
+    message_generation dynamic_reconfigure actionlib actionlib_msgs tf2_ros topic_tools)
 
   add_message_files(DIRECTORY msg)
   add_service_files(DIRECTORY srv)
@@ -52,7 +52,7 @@ if(VIBROBED_WITH_ROS)
     LIBRARIES vibrobed_core vibrobed_scene vibrobed_experiment
     CATKIN_DEPENDS roscpp rosbag std_msgs std_srvs geometry_msgs visualization_msgs
                    rosgraph_msgs message_runtime dynamic_reconfigure actionlib actionlib_msgs
-                   tf2_ros)
+                   tf2_ros topic_tools)
 endif()
 
 # The package version, from package.xml (also without catkin).
@@ -119,6 +119,13 @@ if(VIBROBED_WITH_ROS)
   target_include_directories(vibrobed_node PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(vibrobed_node vibrobed_ros)
   target_compile_options(vibrobed_node PRIVATE ${VIBROBED_WARNINGS})
+
+  # The soak's bag recorder (rosbag record without its fixed 100-message subscriber queue).
+  add_executable(vibrobed_recorder src/ros/bag_recorder_main.cpp)
+  target_include_directories(vibrobed_recorder PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(vibrobed_recorder vibrobed_ros)
+  target_compile_options(vibrobed_recorder PRIVATE ${VIBROBED_WARNINGS})
+  install(TARGETS vibrobed_recorder RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
 # --- Headless command line: option parsing, one call into the experiment layer each ---
@@ -221,6 +228,9 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
   # Alone: beside other tests on 2 cores its subscriber falls behind and drops samples.
   set_tests_properties(ros_soak_60s_rtf0 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 
+  # test/ros/recorder.test (rostest vibrobed_recorder, registered by the glob below) starts the
+  # recorder itself: `make tests` builds it too.
+  add_dependencies(tests vibrobed_recorder)
   file(GLOB ros_tests CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ros_tests})
     add_rostest(${t} DEPENDENCIES vibrobed_node vibrobed)

@@ -17,6 +17,7 @@
 
   <depend>roscpp</depend>
   <depend>rosbag</depend>
+  <depend>topic_tools</depend>
   <depend>std_msgs</depend>
   <depend>std_srvs</depend>
   <depend>geometry_msgs</depend>

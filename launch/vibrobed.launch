@@ -21,6 +21,8 @@
   <arg name="rviz" default="false" doc="true: start rviz with config/vibrobed.rviz"/>
   <arg name="record" default="false"
        doc="true: rosbag record of /clock, ~intruder/state, ~intruders (every intruder, by id), ~bed_state, ~performance, ~run_info, ~vibration and /tf_static into the bag argument (the simulation waits for the recorder)"/>
+  <arg name="recorder" default="rosbag"
+       doc="with record:=true, the recorder: rosbag (rosbag record) or vibrobed (vibrobed_recorder: a subscriber queue of 100000 messages per topic instead of rosbag record's fixed 100, counts and reports every message it drops or loses and then exits 1; docs/ros.md, Soak)"/>
   <arg name="bag" default="vibrobed.bag"
        doc="bag file written by record:=true or played by replay:=true; a relative path is relative to ROS_HOME (default ~/.ros)"/>
   <arg name="seed" default="-1" doc="random seed of the initial state; -1: the scene's initial.seed"/>
@@ -65,8 +67,16 @@
 
     <!-- SIGINT from roslaunch (Ctrl-C) makes rosbag close and index the bag and rename
          NAME.bag.active to NAME.bag; the kill timeout leaves it time to do so. -->
-    <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen"
+    <node if="$(eval record and recorder == 'rosbag')" name="record" pkg="rosbag" type="record" output="screen"
           args="-O $(arg bag) /clock /$(arg node_name)/intruder/state /$(arg node_name)/bed_state /$(arg node_name)/performance /$(arg node_name)/run_info /$(arg node_name)/vibration /$(arg node_name)/intruders /tf_static"/>
+    <!-- the same topics into the same bag (NAME.active until closed), with vibrobed_recorder -->
+    <node if="$(eval record and recorder == 'vibrobed')" name="record" pkg="vibrobed" type="vibrobed_recorder" output="screen">
+      <param name="output" value="$(arg bag)"/>
+      <param name="topics" value="/clock /$(arg node_name)/intruder/state /$(arg node_name)/bed_state /$(arg node_name)/performance /$(arg node_name)/run_info /$(arg node_name)/vibration /$(arg node_name)/intruders /tf_static"/>
+    </node>
+    <!-- any other recorder value: roslaunch stops with "arg 'recorder_must_be_rosbag_or_vibrobed' is not defined" -->
+    <param if="$(eval record and recorder not in ('rosbag', 'vibrobed'))" name="recorder_must_be_rosbag_or_vibrobed"
+           value="$(arg recorder_must_be_rosbag_or_vibrobed)"/>
   </group>
 
   <group if="$(arg replay)">

@@ -1,20 +1,24 @@
 #!/bin/bash
 # Node soak (docs/ros.md, "Soak"): runs vibrobed_node at real_time_factor 0 (as fast as it can)
-# for DURATION_S wall seconds with rosbag record and a subscriber (test/ros/nodes/soak_monitor),
-# then pauses it and checks:
+# for DURATION_S wall seconds with vibrobed_recorder (the package's bag recorder: rosbag record's
+# fixed 100-message subscriber queue dropped messages of a loaded run, see docs/ros.md) and a
+# subscriber (test/ros/nodes/soak_monitor), then pauses it and checks:
 #   - memory: the node's RSS, sampled every INTERVAL_S wall seconds, stays flat after the
 #     warm-up (first 20 % of the run): the fitted growth over the rest is below 1 MiB;
 #   - samples: the bag and the subscriber hold exactly floor(rate x T) messages of
 #     ~intruder/state and ~bed_state, stamped k / rate (k = 1, 2, ...), T = the final /clock;
-#   - /clock never goes backwards (subscriber).
+#   - /clock never goes backwards (subscriber);
+#   - the recorder dropped and lost nothing (its own counts, ~summary) and exited 0.
 # Usage: scripts/soak.sh DURATION_S [OUT_DIR]
-#   OUT_DIR (default build-release/soak): summary.txt, rss.csv, monitor.txt, bag_info.txt.
+#   OUT_DIR (default build-release/soak): summary.txt (the report), rss.csv (memory),
+#   monitor.txt, recorder.txt (the recorder's counts), bag_info.txt, machine.txt (the command,
+#   commit, uname -a, nproc, load average at the start and the end), loadavg.csv.
 #   The bag is deleted afterwards unless KEEP_BAG=1 or a check failed.
 #   Environment: SCENE (config/main_experiment.yaml), INTERVAL_S (DURATION_S / 120, at least 1),
 #   NODE_NICE (10: the node, the one CPU-heavy process, runs below the recorder and the
 #   subscriber; start the script itself WITHOUT nice, or the consumers starve, see docs/ros.md),
-#   VIBROBED_BUILD_DIR (build-release), SOAK_NO_BUILD=1 (do not build vibrobed_node and
-#   soak_monitor first), SOAK_RTF (0: as fast as possible, as the test suite's
+#   VIBROBED_BUILD_DIR (build-release), SOAK_NO_BUILD=1 (do not build vibrobed_node,
+#   vibrobed_recorder and soak_monitor first), SOAK_RTF (0: as fast as possible, as the test suite's
 #   ros_soak_60s_rtf0 runs it, alone; 2 is a rate the recorder and the subscriber keep up with
 #   on a machine too busy for 0, see docs/ros.md).
 # Exit: 0 every check passed, 1 a check failed, 2 bad usage or the setup failed.
@@ -47,16 +51,29 @@ CLOCK_RATE_HZ=1000
 # (re-configure first: soak_monitor comes from a glob of test/ros/nodes/*.cpp). SOAK_NO_BUILD=1
 # (the ctest version, after `make tests`) uses what is built.
 if [ "${SOAK_NO_BUILD:-0}" != 1 ]; then
-  { cmake "$BUILD" > /dev/null && cmake --build "$BUILD" --target vibrobed_node soak_monitor -- -j2 > /dev/null; } ||
-    { echo "soak.sh: building vibrobed_node and soak_monitor failed" >&2; exit 2; }
+  { cmake "$BUILD" > /dev/null &&
+    cmake --build "$BUILD" --target vibrobed_node vibrobed_recorder soak_monitor -- -j2 > /dev/null; } ||
+    { echo "soak.sh: building vibrobed_node, vibrobed_recorder and soak_monitor failed" >&2; exit 2; }
 fi
 [ -x "$BUILD/devel/lib/vibrobed/soak_monitor" ] ||
   { echo "soak.sh: no $BUILD/devel/lib/vibrobed/soak_monitor: build the tests target" >&2; exit 2; }
+[ -x "$BUILD/devel/lib/vibrobed/vibrobed_recorder" ] ||
+  { echo "soak.sh: no $BUILD/devel/lib/vibrobed/vibrobed_recorder: run scripts/build.sh" >&2; exit 2; }
 # shellcheck disable=SC1091
 source "$BUILD/devel/setup.bash"
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
-rm -f "$OUT"/soak.bag "$OUT"/soak.bag.active "$OUT"/summary.txt "$OUT"/monitor.txt
+rm -f "$OUT"/soak.bag "$OUT"/soak.bag.active "$OUT"/summary.txt "$OUT"/monitor.txt "$OUT"/recorder.txt \
+  "$OUT"/loadavg.csv "$OUT"/machine.txt
+{
+  echo "command: $(printf '%q ' env SOAK_RTF="${SOAK_RTF:-0}" NODE_NICE="$NODE_NICE" bash scripts/soak.sh "$@")"
+  echo "commit: $(git -C "$ROOT" rev-parse HEAD 2>/dev/null || echo unknown)$(git -C "$ROOT" diff --quiet HEAD 2>/dev/null || echo ' (with uncommitted changes)')"
+  echo "start: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
+  echo "uname -a: $(uname -a)"
+  echo "nproc: $(nproc)"
+  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
+  echo "loadavg at the start: $(cut -d' ' -f1-3 /proc/loadavg)"
+} > "$OUT/machine.txt"
 export ROS_HOME=$OUT/ros_home
 mkdir -p "$ROS_HOME"
 PORT=$((20000 + RANDOM % 20000))
@@ -82,8 +99,11 @@ for _ in $(seq 50); do rosparam set /use_sim_time true 2> /dev/null && break; sl
 rosparam get /use_sim_time > /dev/null || { echo "soak.sh: the master did not start" >&2; exit 2; }
 
 NODE=/vibrobed
-/usr/lib/rosbag/record __name:=record --tcpnodelay -O "$OUT/soak.bag" \
-  $NODE/intruder/state $NODE/bed_state $NODE/performance $NODE/run_info > "$OUT/record.log" 2>&1 &
+# The package's recorder (rosbag record's subscriber queue is fixed at 100 messages): a queue of
+# 100000 messages per topic, a 256 MiB writer buffer, TCP_NODELAY, counts in recorder.txt.
+"$BUILD/devel/lib/vibrobed/vibrobed_recorder" __name:=record _output:="$OUT/soak.bag" \
+  _topics:="$NODE/intruder/state $NODE/bed_state $NODE/performance $NODE/run_info" \
+  _summary:="$OUT/recorder.txt" > "$OUT/record.log" 2>&1 &
 RECORD_PID=$!
 PIDS+=("$RECORD_PID")
 # The node waits for two subscribers on /clock, ~intruder/state, ~bed_state and ~performance
@@ -106,7 +126,14 @@ echo "soak.sh: $DURATION_S s wall at real_time_factor ${SOAK_RTF:-0}, scene $SCE
   "subscriber may starve under load and drop messages; the node is niced by NODE_NICE already" >&2
 START=$(date +%s.%N)
 END=$(python3 -c "print($START + $DURATION_S)")
+LOAD_EVERY=$(python3 -c "print(max(1, round($INTERVAL_S)))")  # loop turns (about 1 s each)
+echo "wall_s,load1,load5,load15" > "$OUT/loadavg.csv"
+TURN=0
 while python3 -c "import sys,time; sys.exit(0 if time.time() < $END else 1)"; do
+  if [ $((TURN % LOAD_EVERY)) = 0 ]; then
+    echo "$(python3 -c "import time; print('%.1f' % (time.time() - $START))"),$(cut -d' ' -f1-3 /proc/loadavg | tr ' ' ,)" >> "$OUT/loadavg.csv"
+  fi
+  TURN=$((TURN + 1))
   for pid in $NODE_PID $RECORD_PID $MONITOR_PID; do
     kill -0 "$pid" 2> /dev/null || {
       echo "soak.sh: process $pid ended early (see $OUT/*.log)" >&2
@@ -121,22 +148,29 @@ done
 rosservice call $NODE/pause_physics > /dev/null
 sleep 3
 kill -INT "$MONITOR_PID"; wait "$MONITOR_PID" || true
-kill -INT "$RECORD_PID"; wait "$RECORD_PID" || true  # closes and indexes the bag
+kill -INT "$RECORD_PID"  # writes what it received, closes the bag, renames soak.bag.active
+RECORD_RC=0
+wait "$RECORD_PID" || RECORD_RC=$?
 kill -INT "$NODE_PID"
 NODE_RC=0
 wait "$NODE_PID" || NODE_RC=$?
 trap - EXIT
 cleanup
+{
+  echo "end: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
+  echo "loadavg at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
+} >> "$OUT/machine.txt"
 
 rosbag info "$OUT/soak.bag" > "$OUT/bag_info.txt" 2>&1 || true
 RC=0
-python3 - "$OUT" "$DURATION_S" "$INTRUDER_RATE_HZ" "$BED_STATE_RATE_HZ" "$NODE_RC" "$SCENE" "$CLOCK_RATE_HZ" <<'EOF' || RC=$?
+python3 - "$OUT" "$DURATION_S" "$INTRUDER_RATE_HZ" "$BED_STATE_RATE_HZ" "$NODE_RC" "$SCENE" "$CLOCK_RATE_HZ" \
+  "$RECORD_RC" <<'EOF' || RC=$?
 import math, os, struct, sys
 import numpy as np
 import rosbag
 
 out, duration_s, node_rc, scene = sys.argv[1], float(sys.argv[2]), int(sys.argv[5]), sys.argv[6]
-clock_rate_hz = float(sys.argv[7])
+clock_rate_hz, record_rc = float(sys.argv[7]), int(sys.argv[8])
 rates = {"/vibrobed/intruder/state": float(sys.argv[3]), "/vibrobed/bed_state": float(sys.argv[4])}
 mon = dict(line.strip().split("=", 1) for line in open(os.path.join(out, "monitor.txt")) if "=" in line)
 final_clock_s = float(mon["last_clock_s"])
@@ -151,6 +185,27 @@ lines.append("scene %s, %.0f s wall at real_time_factor %s, final /clock %.3f s 
              % (os.path.basename(scene), duration_s, os.environ.get("SOAK_RTF", "0"),
                 final_clock_s, final_clock_s / duration_s))
 check(node_rc == 0, "node exit code %d after SIGINT" % node_rc)
+
+# The recorder's own counts (vibrobed_recorder ~summary): dropped = received but not written
+# (writer buffer full, write failed); lost = gaps in Header.seq (a roscpp queue overflowed).
+rec_path = os.path.join(out, "recorder.txt")
+rec = dict(l.strip().split("=", 1) for l in open(rec_path) if "=" in l) if os.path.exists(rec_path) else {}
+check(record_rc == 0 and rec.get("state") == "closed",
+      "recorder exit code %d after SIGINT, bag %s, %s" % (
+          record_rc, rec.get("state", "no recorder.txt"),
+          "no soak.bag.active left" if not os.path.exists(os.path.join(out, "soak.bag.active"))
+          else "soak.bag.active LEFT"))
+if rec:
+    check(int(rec["dropped"]) == 0 and int(rec["lost"]) == 0,
+          "recorder: %s received, %s written, %s dropped, %s lost upstream (all topics)"
+          % (rec["received"], rec["written"], rec["dropped"], rec["lost"]))
+    for topic in sorted(k[len("received["):-1] for k in rec if k.startswith("received[")):
+        lines.append("INFO recorder %s: %s received, %s written, %s dropped, %s lost upstream"
+                     % (topic, rec["received[%s]" % topic], rec["written[%s]" % topic],
+                        rec["dropped[%s]" % topic], rec["lost[%s]" % topic]))
+    lines.append("INFO recorder: peak writer buffer %.1f KiB of %.0f MiB, subscriber queue %s "
+                 "messages per topic" % (int(rec["peak_buffered_bytes"]) / 1024.0,
+                                         int(rec["buffer_bytes"]) / 1048576.0, rec["queue_size"]))
 check(int(mon["clock_backwards"]) == 0,
       "/clock: %s ticks received, %s steps backwards" % (mon["clock_ticks"], mon["clock_backwards"]))
 lines.append("INFO /clock: %s ticks received of floor(%g Hz x T) = %d published while running "
@@ -178,6 +233,9 @@ for topic, rate in rates.items():
     check(k == expected and bad == 0,
           "bag %s: %d messages, expected %d, %d not stamped k/rate%s"
           % (topic, k, expected, bad, "; " + first_gap if first_gap else ""))
+    written = rec.get("written[%s]" % topic)
+    check(written is not None and int(written) == k,
+          "bag %s: %d messages = the %s the recorder counts as written" % (topic, k, written))
 bag.close()
 
 # Memory: RSS after the warm-up (first 20 % of the run), linear fit.
