@@ -1,12 +1,17 @@
 // rostest node (test/ros/recorder.test): vibrobed_recorder, started by this test as real
 // processes (so that it sees their exit status) beside vibrobed_node, which runs a bounded
-// ~duration and waits until both recorders are subscribed:
+// ~duration and waits until the three recorders are subscribed:
 //  - "ok" (the defaults): once the node has stopped, SIGINT (what roslaunch sends) -> exit 0;
 //    no NAME.active left; the bag, read back with rosbag::View, holds exactly duration x rate
 //    intruder states and bed states (stamped k / rate, Header.seq consecutive) and the one
-//    run_info; its ~summary says received = written = the bag's count, 0 dropped, 0 lost;
+//    run_info (and ~performance); its ~summary says received = written = the bag's count, 0
+//    dropped, 0 lost;
 //  - "tiny" (~buffer_mb smaller than any of these messages): every message received is
 //    dropped, counted and reported, the bag is still closed (and empty), exit 1;
+//  - "small" (~queue_size 1, stopped with SIGSTOP for 1.5 s of wall time mid-run): the burst
+//    that arrives after SIGCONT overflows roscpp's one-message queue; the recorder counts the
+//    lost messages from the Header.seq gaps: exactly the samples missing (by their stamps)
+//    between the first and the last in the bag, which holds what was received; exit 1;
 //  - a bad ~queue_size and a missing ~topics: exit 2 and one line naming the parameter.
 #include <fcntl.h>
 #include <signal.h>
@@ -115,7 +120,8 @@ std::vector<std::string> recorder_args(const std::string& name, const std::strin
                                        const std::string& summary) {
   const std::string& n = g_params.sim_node;
   return {"__name:=" + name, "_output:=" + bag,
-          "_topics:=" + n + "/intruder/state " + n + "/bed_state " + n + "/run_info",
+          "_topics:=" + n + "/intruder/state " + n + "/bed_state " + n + "/run_info " + n +
+              "/performance",
           "_summary:=" + summary};
 }
 
@@ -128,17 +134,30 @@ TEST(VibrobedRecorder, RecordsEveryMessageAndCountsEveryDrop) {
   const Params& p = g_params;
   const std::string ok_bag = p.dir + "/recorder_ok.bag", tiny_bag = p.dir + "/recorder_tiny.bag";
   const std::string ok_sum = p.dir + "/recorder_ok.txt", tiny_sum = p.dir + "/recorder_tiny.txt";
-  for (const std::string& f : {ok_bag, tiny_bag, ok_sum, tiny_sum}) std::remove(f.c_str());
+  const std::string small_bag = p.dir + "/recorder_small.bag";
+  const std::string small_sum = p.dir + "/recorder_small.txt";
+  for (const std::string& f : {ok_bag, tiny_bag, ok_sum, tiny_sum, small_bag, small_sum})
+    std::remove(f.c_str());
 
   const pid_t ok = spawn_recorder(recorder_args("rec_ok", ok_bag, ok_sum), p.dir + "/rec_ok.log");
   std::vector<std::string> tiny_args = recorder_args("rec_tiny", tiny_bag, tiny_sum);
   tiny_args.push_back("_buffer_mb:=0.00001");  // 10 bytes: no message fits
   const pid_t tiny = spawn_recorder(tiny_args, p.dir + "/rec_tiny.log");
+  std::vector<std::string> small_args = recorder_args("rec_small", small_bag, small_sum);
+  small_args.push_back("_queue_size:=1");
+  const pid_t small = spawn_recorder(small_args, p.dir + "/rec_small.log");
   ASSERT_GT(ok, 0) << recorder_path();
   ASSERT_GT(tiny, 0) << recorder_path();
+  ASSERT_GT(small, 0) << recorder_path();
 
-  // The node waits for both recorders, runs ~duration of simulated time, and ends.
+  // The node waits for the three recorders, runs ~duration of simulated time, and ends.
   ASSERT_TRUE(wait_until([&] { return node_running(p.sim_node); }, 20.0)) << p.sim_node;
+  // A quarter into the run, "small" stops for 1.5 s of wall time (at 5 x real time, 750
+  // intruder states and 375 bed states are published meanwhile).
+  EXPECT_TRUE(wait_until([&] { return ros::Time::now().toSec() > 0.25 * p.duration_s; }, 30.0));
+  kill(small, SIGSTOP);
+  vibrobed_test::sleep_wall(1.5);
+  kill(small, SIGCONT);
   EXPECT_TRUE(wait_until([&] { return !node_running(p.sim_node); }, 60.0))
       << p.sim_node << " did not end after its ~duration";
   // While recording, the bag is only NAME.active.
@@ -146,14 +165,16 @@ TEST(VibrobedRecorder, RecordsEveryMessageAndCountsEveryDrop) {
   EXPECT_FALSE(file_exists(ok_bag));
   kill(ok, SIGINT);
   kill(tiny, SIGINT);
+  kill(small, SIGINT);
   const int ok_rc = wait_exit(ok, 30.0), tiny_rc = wait_exit(tiny, 30.0);
+  const int small_rc = wait_exit(small, 30.0);
 
   const auto expect_intruder =
       static_cast<std::uint64_t>(std::floor(p.duration_s * p.intruder_rate_hz + 1e-6));
   const auto expect_bed =
       static_cast<std::uint64_t>(std::floor(p.duration_s * p.bed_state_rate_hz + 1e-6));
   const std::string intruder = p.sim_node + "/intruder/state", bed = p.sim_node + "/bed_state",
-                    info = p.sim_node + "/run_info";
+                    info = p.sim_node + "/run_info", perf = p.sim_node + "/performance";
 
   // --- ok: everything received is in the bag, nothing dropped or lost, exit 0 ---
   EXPECT_EQ(ok_rc, 0) << read_file(p.dir + "/rec_ok.log");
@@ -184,7 +205,8 @@ TEST(VibrobedRecorder, RecordsEveryMessageAndCountsEveryDrop) {
   EXPECT_EQ(in_bag[info], 1u);
   EXPECT_EQ(off_grid, 0u) << "samples not stamped k / rate";
   EXPECT_EQ(seq_gaps, 0u) << "intruder states with a Header.seq gap";
-  for (const std::string& t : {intruder, bed, info}) {
+  EXPECT_GE(in_bag[perf], 1u);  // once per wall second: not an exact count
+  for (const std::string& t : {intruder, bed, info, perf}) {
     EXPECT_EQ(count(ok_summary, "received[" + t + "]"), in_bag[t]) << t;
     EXPECT_EQ(count(ok_summary, "written[" + t + "]"), in_bag[t]) << t;
     EXPECT_EQ(count(ok_summary, "dropped[" + t + "]"), 0u) << t;
@@ -211,6 +233,39 @@ TEST(VibrobedRecorder, RecordsEveryMessageAndCountsEveryDrop) {
                           std::to_string(expect_intruder) + " dropped"),
             std::string::npos)
       << tiny_log;
+
+  // --- small: messages lost before the callback, counted from Header.seq; exit 1 ---
+  const std::string small_log = read_file(p.dir + "/rec_small.log");
+  EXPECT_EQ(small_rc, 1) << small_log;
+  ASSERT_TRUE(file_exists(small_bag));
+  const auto small_summary = read_summary(small_sum);
+  EXPECT_GT(count(small_summary, "lost[" + intruder + "]"), 0u) << small_log;
+  EXPECT_EQ(count(small_summary, "dropped"), 0u);
+  // The stamps tell independently of Header.seq which samples are missing: the k-th is
+  // stamped k / rate. Every sample missing between the first and the last in the bag must be
+  // counted as lost (those before the first, or after the last, no later seq can reveal).
+  ASSERT_NO_THROW(bag.open(small_bag, rosbag::bagmode::Read));
+  for (const auto& [topic, rate] : {std::pair<std::string, double>{intruder, p.intruder_rate_hz},
+                                    std::pair<std::string, double>{bed, p.bed_state_rate_hz}}) {
+    std::uint64_t n = 0;
+    long first_k = -1, last_k = -1;
+    for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(topic))) {
+      ros::Time stamp;
+      if (auto s = m.instantiate<vibrobed::IntruderState>()) stamp = s->header.stamp;
+      if (auto b = m.instantiate<vibrobed::BedState>()) stamp = b->header.stamp;
+      last_k = std::lround(stamp.toSec() * rate);
+      if (first_k < 0) first_k = last_k;
+      ++n;
+    }
+    ASSERT_GT(n, 0u) << topic;
+    EXPECT_EQ(n, count(small_summary, "written[" + topic + "]")) << topic;
+    EXPECT_EQ(n, count(small_summary, "received[" + topic + "]")) << topic;
+    EXPECT_EQ(count(small_summary, "lost[" + topic + "]"),
+              static_cast<std::uint64_t>(last_k - first_k + 1) - n)
+        << topic << ": samples " << first_k << " to " << last_k << " in the bag";
+  }
+  bag.close();
+  EXPECT_NE(small_log.find("lost before the recorder"), std::string::npos) << small_log;
 }
 
 TEST(VibrobedRecorder, BadParametersAreRefusedInOneLine) {
