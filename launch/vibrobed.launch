@@ -20,7 +20,7 @@
        doc="accuracy preset applied before the overrides: accurate, default, fast or realtime (docs/tradeoff.md); none: the scene's values"/>
   <arg name="rviz" default="false" doc="true: start rviz with config/vibrobed.rviz"/>
   <arg name="record" default="false"
-       doc="true: rosbag record of /clock, ~intruder/state, ~intruders (every intruder, by id), ~bed_state, ~performance, ~run_info, ~vibration and /tf_static into the bag argument (the simulation waits for the recorder)"/>
+       doc="true: record (with the recorder argument's recorder, default rosbag record) /clock, ~intruder/state, ~intruders (every intruder, by id), ~bed_state, ~performance, ~run_info, ~vibration and /tf_static into the bag argument (the simulation waits for the recorder)"/>
   <arg name="recorder" default="rosbag"
        doc="with record:=true, the recorder: rosbag (rosbag record) or vibrobed (vibrobed_recorder: a subscriber queue of 100000 messages per topic instead of rosbag record's fixed 100, counts and reports every message it drops or loses and then exits 1; docs/ros.md, Soak)"/>
   <arg name="bag" default="vibrobed.bag"

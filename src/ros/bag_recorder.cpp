@@ -437,6 +437,7 @@ std::string BagRecorder::status_text(bool final) const {
 }
 
 void BagRecorder::publish_status(bool final) {
+  if (!ros::ok()) return;  // shut down from outside (rosnode kill): no more publishing
   std_msgs::String msg;
   msg.data = status_text(final);
   status_pub_.publish(msg);
