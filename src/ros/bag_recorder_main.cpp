@@ -2,6 +2,7 @@
 // bag_recorder.hpp and docs/ros.md, "Soak"). SIGINT and SIGTERM close the bag cleanly. Exit
 // status: 0 every received message written and none lost upstream, 1 a message dropped or lost
 // or the bag failed, 2 a bad parameter (one ROS_FATAL line) or an unwritable bag.
+// ~get_loggers is the package's own (logger_services.hpp): roscpp's crashes a node on Debian 12.
 #include <atomic>
 #include <csignal>
 #include <exception>
@@ -9,6 +10,7 @@
 #include <ros/ros.h>
 
 #include "vibrobed/ros/bag_recorder.hpp"
+#include "vibrobed/ros/logger_services.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -23,6 +25,9 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, request_stop);
   ros::NodeHandle nh, pnh("~");
   try {
+    vibrobed::LoggerServices logger_services(pnh);
+    ros::AsyncSpinner spinner(1);  // the global queue: the logger services (not the recording)
+    spinner.start();
     vibrobed::BagRecorder recorder(nh, pnh);
     return recorder.run([] { return g_stop.load(); });
   } catch (const std::exception& e) {
