@@ -8,9 +8,10 @@
 # missing between the first and the last are known from the stamps alone.
 # Usage: scripts/recorder_vs_rosbag.sh [OUT_DIR [STOPS [STOP_S]]]
 #   OUT_DIR (build-release/recorder_vs_rosbag): result.txt, recorder.txt, the logs; the bags are
-#   deleted unless KEEP_BAG=1. STOPS (5), STOP_S (1.5: below the 2 s that the node's publisher
-#   queue of 1000 intruder states holds at 5 x real time, so that what is lost is lost in the
-#   recorders' subscriber queues, not in the publisher's).
+#   deleted unless KEEP_BAG=1. STOPS (5), STOP_S (1.5: short enough for the node's publisher
+#   queues (1000 intruder states, 200 bed states) and the sockets to hold what is published
+#   meanwhile, so that what is lost is lost in the recorders' subscriber queues; longer stops
+#   make the node drop too, which vibrobed_recorder then counts as lost upstream).
 # Exit: 0 vibrobed_recorder's bag misses nothing and it exited 0; 1 otherwise; 2 setup failed.
 # Needs scripts/build.sh first.
 set -eo pipefail
