@@ -102,6 +102,8 @@ if(VIBROBED_WITH_ROS)
   # --- Thin ROS layer: node class, message converters ---
   file(GLOB VIBROBED_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
   list(FILTER VIBROBED_ROS_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
+  # The manipulation controller is a client of the node only: not in vibrobed_ros (no engine).
+  list(FILTER VIBROBED_ROS_SOURCES EXCLUDE REGEX ".*/manipulation_controller\\.cpp$")
   add_library(vibrobed_ros ${VIBROBED_ROS_SOURCES})
   target_include_directories(vibrobed_ros PUBLIC ${VIBROBED_INCLUDE} PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(vibrobed_ros PUBLIC vibrobed_scene vibrobed_core ${catkin_LIBRARIES} fmt::fmt)
@@ -119,6 +121,18 @@ if(VIBROBED_WITH_ROS)
   target_include_directories(vibrobed_node PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(vibrobed_node vibrobed_ros)
   target_compile_options(vibrobed_node PRIVATE ${VIBROBED_WARNINGS})
+
+  # The closed-loop manipulation demo's controller (docs/manipulation_controller.md): only the
+  # node's topics, services and action; it links neither the engine nor vibrobed_ros.
+  add_executable(vibrobed_manipulation_controller src/ros/manipulation_controller.cpp
+                 src/ros/manipulation_controller_main.cpp)
+  target_include_directories(vibrobed_manipulation_controller PRIVATE ${VIBROBED_INCLUDE}
+                             ${catkin_INCLUDE_DIRS})
+  target_link_libraries(vibrobed_manipulation_controller ${catkin_LIBRARIES} yaml-cpp fmt::fmt)
+  target_compile_options(vibrobed_manipulation_controller PRIVATE ${VIBROBED_WARNINGS})
+  add_dependencies(vibrobed_manipulation_controller ${PROJECT_NAME}_generate_messages_cpp)
+  install(TARGETS vibrobed_manipulation_controller
+          RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
 # --- Headless command line: option parsing, one call into the experiment layer each ---
@@ -222,9 +236,14 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
   set_tests_properties(ros_soak_60s_rtf0 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 
   file(GLOB ros_tests CONFIGURE_DEPENDS test/ros/*.test)
+  # test/ros/manipulation_demo.test (test-name vibrobed_manipulation_demo) also needs the
+  # manipulation controller.
+  list(FILTER ros_tests EXCLUDE REGEX ".*/manipulation_demo\\.test$")
   foreach(t ${ros_tests})
     add_rostest(${t} DEPENDENCIES vibrobed_node vibrobed)
   endforeach()
+  add_rostest(test/ros/manipulation_demo.test
+              DEPENDENCIES vibrobed_node vibrobed_manipulation_controller manipulation_demo_test_node)
 elseif(NOT VIBROBED_WITH_ROS)
   #catkin_lint: skip
   enable_testing()
