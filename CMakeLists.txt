@@ -208,6 +208,15 @@ if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)
     target_include_directories(ros_unit_tests PRIVATE ${catkin_INCLUDE_DIRS})
     target_link_libraries(ros_unit_tests vibrobed_ros GTest::gtest_main)
   endif()
+  # The manipulation controller's pure helpers, built from its own source (not vibrobed_ros:
+  # the controller links no engine).
+  catkin_add_gtest(manipulation_controller_tests test/ros/manipulation/manipulation_helpers_test.cpp
+                   src/ros/manipulation_controller.cpp)
+  target_include_directories(manipulation_controller_tests PRIVATE ${VIBROBED_INCLUDE}
+                             ${catkin_INCLUDE_DIRS})
+  target_link_libraries(manipulation_controller_tests ${catkin_LIBRARIES} yaml-cpp fmt::fmt
+                        GTest::gtest_main)
+  add_dependencies(manipulation_controller_tests ${PROJECT_NAME}_generate_messages_cpp)
 
   # rostests: every test/ros/*.test file; helper test nodes in test/ros/nodes/*.cpp
   file(GLOB ros_test_nodes CONFIGURE_DEPENDS test/ros/nodes/*.cpp)

@@ -109,7 +109,8 @@ MobilitySwitch::Mode MobilitySwitch::update(double t_s, double distance) {
     return mode_;
   }
   if (!since_) since_ = t_s;
-  if (t_s - *since_ >= debounce_s_ - 1e-12) {
+  const double debounce_s = mode_ == Mode::Free ? enter_debounce_s_ : leave_debounce_s_;
+  if (t_s - *since_ >= debounce_s - 1e-12) {
     mode_ = mode_ == Mode::Free ? Mode::Hold : Mode::Free;
     ++switches_;
     since_.reset();
@@ -161,7 +162,8 @@ ControllerOptions read_controller_options(const ros::NodeHandle& pnh) {
   o.hold_frequency_hz = param(pnh, "hold_frequency_hz", o.hold_frequency_hz);
   o.hold_gamma = param(pnh, "hold_gamma", o.hold_gamma);
   o.filter_s = param(pnh, "filter_s", o.filter_s);
-  o.debounce_s = param(pnh, "debounce_s", o.debounce_s);
+  o.enter_debounce_s = param(pnh, "enter_debounce_s", o.enter_debounce_s);
+  o.leave_debounce_s = param(pnh, "leave_debounce_s", o.leave_debounce_s);
   o.duration_s = param(pnh, "duration", o.duration_s);
   o.eval_s = param(pnh, "eval_s", o.eval_s);
   o.open_switch_s = param(pnh, "open_switch_s", o.open_switch_s);
@@ -179,7 +181,8 @@ ControllerOptions read_controller_options(const ros::NodeHandle& pnh) {
                          {"hold_frequency_hz", o.hold_frequency_hz},
                          {"hold_gamma", o.hold_gamma},
                          {"filter_s", o.filter_s},
-                         {"debounce_s", o.debounce_s},
+                         {"enter_debounce_s", o.enter_debounce_s},
+                         {"leave_debounce_s", o.leave_debounce_s},
                          {"duration", o.duration_s},
                          {"eval_s", o.eval_s},
                          {"open_switch_s", o.open_switch_s},
@@ -208,8 +211,10 @@ ControllerOptions read_controller_options(const ros::NodeHandle& pnh) {
                                  name, v));
   require(o.filter_s >= 0.0 && o.filter_s <= 10.0,
           fmt::format("parameter ~filter_s = {}: allowed: [0, 10] s", o.filter_s));
-  require(o.debounce_s >= 0.0 && o.debounce_s <= 10.0,
-          fmt::format("parameter ~debounce_s = {}: allowed: [0, 10] s", o.debounce_s));
+  require(o.enter_debounce_s >= 0.0 && o.enter_debounce_s <= 10.0,
+          fmt::format("parameter ~enter_debounce_s = {}: allowed: [0, 10] s", o.enter_debounce_s));
+  require(o.leave_debounce_s >= 0.0 && o.leave_debounce_s <= 10.0,
+          fmt::format("parameter ~leave_debounce_s = {}: allowed: [0, 10] s", o.leave_debounce_s));
   require(o.duration_s > 0.0 && o.duration_s <= 1e6,
           fmt::format("parameter ~duration = {}: allowed: (0, 1e6] s", o.duration_s));
   require(o.eval_s > 0.0 && o.eval_s <= o.duration_s,
@@ -228,7 +233,8 @@ ControllerOptions read_controller_options(const ros::NodeHandle& pnh) {
 ManipulationController::ManipulationController(const ros::NodeHandle& nh,
                                                const ros::NodeHandle& pnh)
     : nh_(nh), pnh_(pnh), o_(read_controller_options(pnh)) {
-  switch_ = std::make_unique<MobilitySwitch>(o_.tolerance_d0, o_.release_d0, o_.debounce_s);
+  switch_ = std::make_unique<MobilitySwitch>(o_.tolerance_d0, o_.release_d0, o_.enter_debounce_s,
+                                             o_.leave_debounce_s);
   filter_ = WindowMean(o_.filter_s);
 }
 
@@ -501,6 +507,9 @@ void ManipulationController::finish(double t_end) {
       "hold_frequency_hz: " + num(o_.hold_frequency_hz),
       "hold_gamma: " + num(o_.hold_gamma),
       "open_switch_s: " + num(o_.open_switch_s),
+      "filter_s: " + num(o_.filter_s),
+      "enter_debounce_s: " + num(o_.enter_debounce_s),
+      "leave_debounce_s: " + num(o_.leave_debounce_s),
       fmt::format("a_id: {}", o_.a_id),
       fmt::format("b_id: {}", o_.b_id),
       fmt::format("samples: {}", samples_),
@@ -539,10 +548,11 @@ void ManipulationController::finish(double t_end) {
     }
   }
   ROS_INFO(
-      "manipulation_controller: %s seed %lu: %s; A in tolerance %.2f of the last %g s, "
+      "manipulation_controller: %s seed %lu: %s; A in tolerance at %lu of %lu samples of the last "
+      "%g s, "
       "final distance %s d0, %d switches, hold %.2f s, B net %s d0 (over the hold %s, RMS %s)",
       o_.mode.c_str(), static_cast<unsigned long>(seed_), success ? "SUCCESS" : "FAILURE",
-      eval_samples_ ? static_cast<double>(eval_in_) / eval_samples_ : 0.0, o_.eval_s,
+      static_cast<unsigned long>(eval_in_), static_cast<unsigned long>(eval_samples_), o_.eval_s,
       a_final_distance_m_ ? num(std::abs(*a_final_distance_m_) / d0).c_str() : ".nan",
       applied_switches_, static_cast<double>(hold_samples_) * dt, num(b_net).c_str(),
       num(net(b_hold_)).c_str(), num(rms(b_hold_)).c_str());

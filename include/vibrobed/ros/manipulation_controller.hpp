@@ -53,20 +53,23 @@ SceneGeometry parse_scene_geometry(const std::string& scene_yaml);
 /// nearest periodic image (in [-width/2, width/2)) when periodic.
 double minimum_image(double from, double to, double width, bool periodic);
 
-/// The switching rule: free -> hold once the distance has been <= tolerance for debounce_s
-/// of sim time; hold -> free once it has been > release for debounce_s. update() returns the
-/// mode wanted after the sample.
+/// The switching rule: free -> hold once the distance has been <= tolerance for
+/// enter_debounce_s of sim time (0: at the first such sample); hold -> free once it has been
+/// > release for leave_debounce_s. update() returns the mode wanted after the sample.
 class MobilitySwitch {
  public:
   enum class Mode { Free, Hold };
-  MobilitySwitch(double tolerance, double release, double debounce_s)
-      : tolerance_(tolerance), release_(release), debounce_s_(debounce_s) {}
+  MobilitySwitch(double tolerance, double release, double enter_debounce_s, double leave_debounce_s)
+      : tolerance_(tolerance),
+        release_(release),
+        enter_debounce_s_(enter_debounce_s),
+        leave_debounce_s_(leave_debounce_s) {}
   Mode update(double t_s, double distance);
   Mode mode() const { return mode_; }
   int switches() const { return switches_; }
 
  private:
-  double tolerance_, release_, debounce_s_;
+  double tolerance_, release_, enter_debounce_s_, leave_debounce_s_;
   Mode mode_ = Mode::Free;
   std::optional<double> since_;  ///< start of the current run of samples asking for a switch
   int switches_ = 0;
@@ -104,8 +107,9 @@ struct ControllerOptions {
   double free_gamma = 3.6;          ///< ~free_gamma
   double hold_frequency_hz = 80.0;  ///< ~hold_frequency_hz
   double hold_gamma = 5.0;          ///< ~hold_gamma
-  double filter_s = 0.1;            ///< ~filter_s: moving mean of A's x [sim s]
-  double debounce_s = 0.2;          ///< ~debounce_s: condition held this long [sim s]
+  double filter_s = 0.05;           ///< ~filter_s: moving mean of A's x [sim s]
+  double enter_debounce_s = 0.0;    ///< ~enter_debounce_s: within tolerance this long [sim s]
+  double leave_debounce_s = 0.2;    ///< ~leave_debounce_s: beyond release this long [sim s]
   double duration_s = 60.0;         ///< ~duration: the controller ends here [sim s]
   double eval_s = 10.0;             ///< ~eval_s: evaluation window, the last eval_s [sim s]
   double open_switch_s = 30.0;      ///< ~open_switch_s: open mode's free -> hold [sim s]
