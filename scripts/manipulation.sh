@@ -89,6 +89,11 @@ if has 2; then
     --pairs ${SEL_PAIRS:-15x8/3x1,23x8/7x1,3x8/23x1} --frequencies "$(comma ${SEL_H_FREQS:-10 15})" \
     --gammas 3.6 --horizontal "$(comma ${SEL_H_AMPS:-0 1 3})" --trials ${SEL_TRIALS:-20} --jobs $JOBS \
     --out "$RES/selectivity_horizontal"
+  # The demo controller's hold (docs/manipulation_controller.md): far above the map's 20 Hz.
+  mkdir -p "$RES/selectivity_high_f"
+  timed "$RES/selectivity_high_f/select.time" "$B" select --scene config/selectivity.yaml \
+    --pairs 11x8/3x1,15x8/3x1 --frequencies 20,40,80 --gammas 3.6,5 --trials ${SEL_TRIALS:-20} \
+    --solo --jobs $JOBS --out "$RES/selectivity_high_f"
 fi
 
 if has 3; then

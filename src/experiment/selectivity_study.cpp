@@ -124,14 +124,20 @@ RunResult simulate(const SelectivityOptions& opt, const Run& r) {
     const double ref = 2.0 / st.frequency_hz;
     for (int id = 0; id < n; ++id) {
       if (!traj.count(id)) throw CollapseError(fmt::format("intruder {} never inserted", id));
-      const double end = duration - inserted[id];
-      an::HoldWindow w{opt.hold_start_s, end, std::min(ref, end - opt.hold_start_s)};
-      if (!(end - opt.hold_start_s > 0))
-        throw CollapseError(
-            fmt::format("intruder {} inserted at {:g} s: no hold window left", id, inserted[id]));
-      // Samples end at the last multiple of the sample period before the end.
-      w.end_s = std::min(w.end_s, traj[id].back().t_s);
-      Outcome o{true, an::hold_excursion(traj[id], w), inserted[id]};
+      // One hold window for every trial, from the scene's insertion time: an intruder inserted
+      // late (its spot was taken) whose samples do not cover it is not counted, as in analyze.
+      const double t0 = scene.intruders[static_cast<std::size_t>(id)].insert_time_s;
+      const double end = duration - t0;
+      const an::HoldWindow w{opt.hold_start_s, end, std::min(ref, end - opt.hold_start_s)};
+      Outcome o;
+      try {
+        o = {true, an::hold_excursion(traj[id], w), inserted[id]};
+      } catch (const std::invalid_argument&) {
+        throw CollapseError(fmt::format(
+            "intruder {} inserted at {:.3f} s, {:.3f} s late (its spot was taken): its samples do "
+            "not cover the hold window [{:g}, {:g}] s since insertion; not counted",
+            id, inserted[id], inserted[id] - t0, w.start_s, w.end_s));
+      }
       const bool is_a = r.mode == Mode::Pair ? id == 0 : r.mode == Mode::AAlone;
       (is_a ? res.a : res.b) = o;
     }
@@ -149,8 +155,9 @@ void check_options(const SelectivityOptions& opt) {
   if (opt.settings.empty()) throw std::invalid_argument("select: no vibration setting given");
   if (opt.trials < 1) throw std::invalid_argument("select: --trials must be >= 1");
   const double duration = duration_of(opt);
-  const double t0 = opt.base.intruders.empty() ? IntruderSpec{}.insert_time_s
-                                               : opt.base.intruders.front().insert_time_s;
+  // The later of the two insertion times (place() fills in what the scene leaves out).
+  const double t0 =
+      std::max(place(opt.base, 0, {}).insert_time_s, place(opt.base, 1, {}).insert_time_s);
   if (!(opt.hold_start_s >= 0 && t0 + opt.hold_start_s < duration))
     throw std::invalid_argument(fmt::format(
         "select: --hold-start {:g} s: the hold must start before the end of the run (insertion "
