@@ -158,9 +158,17 @@ collapse:
   # at this speed (e_eff = max(e, v_rebound / v_impact); energy is added only below it). A bed
   # pressed into a crystal on the floor (Gamma around 2, or 5), resting on it (Gamma <= 1)
   # or landing as a dense lattice makes Zeno cascades that TC alone does not stop; 1e-2
-  # carries every scene the validator accepts and moves no observable beyond its error
-  # (docs/engine.md, docs/tradeoff.md). Default: 1e-2. Allowed: [0, 1] (0: off).
+  # carries them and moves no observable beyond its error (docs/engine.md lists the scenes
+  # it does not carry; docs/tradeoff.md). Default: 1e-2. Allowed: [0, 1] (0: off).
   v_rebound_mps: 1e-2
+  # Rest state [m/s]: while the floor accelerates slower than g (Gamma < 1, no horizontal
+  # shaking), a bed whose every disk is slower than this relative to the floor (now and as it
+  # left its last collision; spin as omega * radius) at 5 checks 10 ms apart is frozen onto
+  # the floor: it rides the floor rigidly and costs no events until a vibration change, an
+  # insertion or a removal wakes it. Must exceed the minimum rebound's buzz (up to 1.8e-2
+  # m/s with v_rebound_mps 1e-2). Driven beds (Gamma > 1) never check: bit-identical to 0.
+  # Default: 3e-2. Allowed: [0, 1] (0: off).
+  rest_speed_mps: 3e-2
 
 intruder:
   # The one-entry shorthand of `intruders:` (config/main_experiment.yaml documents both).

@@ -130,6 +130,7 @@ void Engine::finish_setup() {
       throw SceneError("vibration.protocol", std::string("vibration.protocol: ") + e.what());
     }
   }
+  schedule_rest_check();
 }
 
 void Engine::load_states(const std::vector<DiskState>& initial) {
@@ -453,6 +454,7 @@ void Engine::advance(std::uint32_t i) {
 }
 
 DiskState Engine::disk(std::size_t i) const {
+  if (resting_) return resting_disk(i);
   const Disk& d = disks_[i];
   DiskState s;
   s.position_m = position_at(d, now_);
@@ -524,7 +526,7 @@ void Engine::predict(std::uint32_t i) {
   d.ev_type = EventType::None;
   d.ev_partner = -1;
   d.ev_repair = false;
-  if (d.radius <= 0.0) {  // removed slot
+  if (d.radius <= 0.0 || resting_) {  // removed slot, or a frozen bed: no events
     calendar_.update(i, kInf);
     return;
   }
@@ -1049,6 +1051,12 @@ void Engine::advance_to(double t_s) {
 
 double Engine::kinetic_energy_J() const {
   double e = 0.0;
+  if (resting_) {
+    for (std::size_t i = 0; i < disks_.size(); ++i)
+      if (disks_[i].radius > 0.0)
+        e += 0.5 * disks_[i].mass * resting_disk(i).velocity_mps.squaredNorm();
+    return e;
+  }
   for (const Disk& d : disks_) {
     const Vec2 v = velocity_at(d, now_);
     e += 0.5 * d.mass * v.squaredNorm() + 0.5 * d.inertia * d.omega * d.omega;
@@ -1058,14 +1066,21 @@ double Engine::kinetic_energy_J() const {
 
 double Engine::potential_energy_J() const {
   double e = 0.0;
+  if (resting_) {
+    for (std::size_t i = 0; i < disks_.size(); ++i)
+      if (disks_[i].radius > 0.0) e += disks_[i].mass * g_ * resting_disk(i).position_m.y();
+    return e;
+  }
   for (const Disk& d : disks_) e += d.mass * g_ * position_at(d, now_).y();
   return e;
 }
 
 double Engine::energy_balance_error_J() const {
-  return kinetic_energy_J() + potential_energy_J() -
-         (energy0_J_ + stats_.energy_from_floor_J - stats_.energy_dissipated_J +
-          stats_.energy_inserted_J);
+  const double e_now = kinetic_energy_J() + potential_energy_J();
+  // A frozen bed's energy follows the floor: the floor's work since the freeze.
+  const double rest_work = resting_ ? e_now - rest_energy_J_ : 0.0;
+  return e_now - (energy0_J_ + stats_.energy_from_floor_J + rest_work - stats_.energy_dissipated_J +
+                  stats_.energy_inserted_J);
 }
 
 InvariantReport check_disk_geometry(const std::vector<DiskState>& s, double floor_y_m,

@@ -112,6 +112,7 @@ IntruderRequest Engine::remove_intruder(int id) {
                 " (ids now: " + (ids.empty() ? "none" : ids) + ")";
     return r;
   }
+  wake_bed();  // a removal changes the bed
   if (it->present) {
     const auto i = static_cast<std::uint32_t>(it->index);
     advance(i);

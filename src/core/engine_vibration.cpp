@@ -194,6 +194,7 @@ double Engine::schedule_axis(bool vertical, AxisChange change) {
 }
 
 void Engine::apply_axis(bool vertical) {
+  wake_bed();  // at the old motion's velocity; the bed rests again once the checks allow
   FloorMotion& m = vertical ? floor_ : shake_;
   std::vector<AxisChange>& list = vertical ? floor_changes_ : shake_changes_;
   const AxisChange c = list.front();
@@ -249,6 +250,7 @@ void Engine::after_motion_change(bool vertical) {
   horizon_s_ = f_max > 0.0 ? std::min(0.01, 0.25 / f_max) : 0.01;
   update_boundary_rows();
   for (std::uint32_t i = 0; i < disks_.size(); ++i) predict(i);
+  schedule_rest_check();
 }
 
 // --- protocols -------------------------------------------------------------------------
@@ -376,13 +378,13 @@ VibrationState Engine::vibration() const {
 
 double Engine::next_global_time() const {
   double t = motion_valid_until();  // axis changes and the next protocol step
-  return std::min(t, next_intruder_try_s_);
+  return std::min({t, next_intruder_try_s_, next_rest_check_s_});
 }
 
 void Engine::process_global_event(double t) {
   now_ = std::max(now_, t);
   // Ties: axis changes first (a ramp's end before the step that follows it), then the
-  // protocol, then insertions.
+  // protocol, then insertions, then the rest check.
   if (!floor_changes_.empty() && floor_changes_.front().at_s <= now_) {
     apply_axis(true);
   } else if (!shake_changes_.empty() && shake_changes_.front().at_s <= now_) {
@@ -390,7 +392,10 @@ void Engine::process_global_event(double t) {
   } else if (protocol_next_ < protocol_.size() &&
              protocol_start_s_ + protocol_[protocol_next_].at_s <= now_) {
     apply_protocol_step();
+  } else if (next_rest_check_s_ <= now_ && !(next_intruder_try_s_ <= now_)) {
+    rest_check();
   } else {
+    wake_bed();
     try_insert_intruders();
   }
 }

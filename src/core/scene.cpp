@@ -355,6 +355,7 @@ void validate(const Scene& s) {
   }
   check("collapse.v_crit_mps", s.v_crit_mps, at_least(0));
   check("collapse.v_rebound_mps", s.v_rebound_mps, carried(limits::kVReboundMps));
+  check("collapse.rest_speed_mps", s.rest_speed_mps, carried(limits::kRestSpeedMps));
   if (s.collapse == CollapseModel::TC) {
     check("collapse.tc_s", s.tc_s, above(0), "with collapse.model = tc");
   } else {

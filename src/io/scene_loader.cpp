@@ -122,6 +122,9 @@ std::vector<Field> make_fields() {
        "TC model contact duration [s]"},
       {"collapse.v_rebound_mps", VIBROBED_FIELD(double, v_rebound_mps), "a finite number in [0, 1]",
        "minimum normal rebound speed, 0: off [m/s]"},
+      {"collapse.rest_speed_mps", VIBROBED_FIELD(double, rest_speed_mps),
+       "a finite number in [0, 1]",
+       "rest state: freeze a bed slower than this on a floor below 1 g, 0: off [m/s]"},
       {"run.duration_s", VIBROBED_FIELD(double, duration_s), "a finite number > 0",
        "run length [s]"},
       {"numerics.floor_tolerance_m", VIBROBED_FIELD(double, floor_tolerance_m),
@@ -1099,7 +1102,7 @@ std::string scene_to_yaml(const Scene& scene) {
       for (const ProtocolStep& st : scene.protocol)
         out += "    - " + item_yaml(protocol_fields(), st) + "\n";
     }
-    if (field.key == "collapse.v_rebound_mps") {
+    if (field.key == "collapse.rest_speed_mps") {
       open.clear();
       out += scene.intruders.empty() ? "\nintruders: []  # none\n"
                                      : "\nintruders:  # inserted at insert_time_s; ids 0, 1, ...\n";

@@ -145,16 +145,15 @@ TEST(NeverStopsGrid, ExtremesRunToTheEndWithTheDefaults) {
 // --- a bed on a still floor -------------------------------------------------------------------
 
 // Gamma = 0: the bed lands (t = 0.12 s) and must come to rest and stay there at a bounded
-// cost. Measured with the default settings (seed 1, N = 180, 12 layers): 7.5e6 events per
-// simulated second over the first second (docs/engine.md). The minimum rebound keeps every
-// disk hopping at <= 1e-2 m/s, so "at rest" means: the kinetic energy is that of hops of
-// 1e-2 m/s or less, and the centre of mass no longer falls.
+// cost. Before the rest state (docs/engine.md) the minimum rebound kept every disk hopping:
+// 7.5e6 events per simulated second for seed 1, N = 180. With it the bed freezes once every
+// disk is slower than collapse.rest_speed_mps; the bound below (2e5 events per simulated
+// second over 0.3-2.3 s, the end of the settling included) fails without it.
 TEST(NeverStopsRest, StillFloorBedComesToRestAtABoundedEventRate) {
   Scene s = bed();
   s.gamma = 0.0;
   Engine e(s);
   e.advance_to(0.3);  // landed
-  const double m = s.granule_mass_kg, n = s.num_granules;
   const std::uint64_t events0 = e.stats().events.total();
   auto com_y = [&e] {
     double y = 0.0;
@@ -162,23 +161,18 @@ TEST(NeverStopsRest, StillFloorBedComesToRestAtABoundedEventRate) {
     return y / static_cast<double>(e.num_disks());
   };
   const double y0 = com_y();
-  e.advance_to(0.4);
+  e.advance_to(2.3);
   const double events_per_sim_s =
       static_cast<double>(e.stats().events.total() - events0) / (e.time() - 0.3);
-  const double kinetic_per_disk_J = e.kinetic_energy_J() / n;
-  const double hop_J = 0.5 * m * s.v_rebound_mps * s.v_rebound_mps;
   std::printf(
-      "[ rest     ] Gamma = 0: %.3g events per simulated second (0.3-0.4 s), kinetic "
-      "energy per disk %.3g J (a 1e-2 m/s hop: %.3g J), centre of mass %.6g -> %.6g "
-      "d0\n",
-      events_per_sim_s, kinetic_per_disk_J, hop_J, y0 / s.granule_diameter_m,
+      "[ rest     ] Gamma = 0: %.3g events per simulated second (0.3-2.3 s), at rest: %s, "
+      "centre of mass %.6g -> %.6g d0\n",
+      events_per_sim_s, e.resting() ? "yes" : "no", y0 / s.granule_diameter_m,
       com_y() / s.granule_diameter_m);
-  EXPECT_LT(kinetic_per_disk_J, 4.0 * hop_J) << "the bed is not at rest";
+  EXPECT_TRUE(e.resting()) << "the bed is not at rest";
+  EXPECT_EQ(e.kinetic_energy_J(), 0.0);
   EXPECT_NEAR(com_y(), y0, 0.05 * s.granule_diameter_m) << "the bed still settles";
-  // The bound: 1.2e7 events per simulated second for 180 disks (measured 7.5e6; the old
-  // default crawled at 2e8 until its watchdog stopped it).
-  EXPECT_LT(events_per_sim_s, 1.2e7);
-  EXPECT_GT(events_per_sim_s, 0.0);
+  EXPECT_LT(events_per_sim_s, 2e5);
 }
 
 // --- property: random accepted scenes and live requests -------------------------------------
@@ -367,6 +361,8 @@ TEST(NeverStopsLimits, ValidatorWalksEveryCarriedLimit) {
       {"granule.mass_kg", [](Scene& s, double x) { s.granule_mass_kg = x; }, limits::kMassKg},
       {"collapse.v_rebound_mps", [](Scene& s, double x) { s.v_rebound_mps = x; },
        limits::kVReboundMps},
+      {"collapse.rest_speed_mps", [](Scene& s, double x) { s.rest_speed_mps = x; },
+       limits::kRestSpeedMps},
       {"numerics.max_events_per_disk_per_ms",
        [](Scene& s, double x) { s.max_events_per_disk_per_ms = x; }, limits::kWatchdogEventsPerMs},
       {"intruders.0.mass_ratio",

@@ -5,9 +5,11 @@
 // The calendar holds each disk's next event (pair, floor, ceiling, side wall, cell crossing);
 // an event whose partner has collided since it was predicted is stale (collision counters)
 // and only causes a re-prediction. Global events (vibration changes and protocol steps,
-// intruder insertion) are kept apart. Intruders are listed in every cell their box overlaps
-// (cell_grid.hpp). The intruder API is in engine_intruders.cpp, vibration changes and
-// protocols in engine_vibration.cpp. See docs/design.md section 3 and docs/engine.md.
+// intruder insertion, rest checks) are kept apart. A bed at rest on a floor that never
+// accelerates faster than g is frozen onto the floor (engine_rest.cpp). Intruders are listed in
+// every cell their box overlaps (cell_grid.hpp). The intruder API is in engine_intruders.cpp,
+// vibration changes and protocols in engine_vibration.cpp. See docs/design.md section 3 and
+// docs/engine.md.
 #pragma once
 
 #include <algorithm>
@@ -56,6 +58,8 @@ struct RunStats {
   std::uint64_t floor_root_iterations = 0;
   std::uint64_t sliding_collisions = 0;  ///< Coulomb branch taken
   std::uint64_t floor_lifts = 0;         ///< resting disks lifted off a pushing floor
+  std::uint64_t rest_freezes = 0;        ///< times the whole bed came to rest (was frozen)
+  std::uint64_t rest_wakes = 0;          ///< times a frozen bed was woken (fewer: at rest now)
   /// Watchdog gauge: the most events one disk took part in within one of its 1 ms windows
   /// of simulated time (the watchdog stops the run above numerics.max_events_per_disk_per_ms).
   std::uint64_t max_disk_events_per_ms = 0;
@@ -259,6 +263,9 @@ class Engine {
   }
 
   const RunStats& stats() const { return stats_; }
+  /// True while the bed is frozen at rest on the floor (collapse.rest_speed_mps; see
+  /// engine_rest.cpp): no events happen until a vibration change, an insertion or a removal.
+  bool resting() const { return resting_; }
   double kinetic_energy_J() const;
   double potential_energy_J() const;  ///< m g y summed
   /// E(now) - (E(0) + energy from floor - dissipated + inserted): zero up to round-off.
@@ -345,6 +352,13 @@ class Engine {
   const ContactLaw& granule_law_of(const Disk& a) const;
   void apply_protocol_step();
   double next_global_time() const;
+  // The rest state (engine_rest.cpp).
+  bool rest_allowed() const;
+  void schedule_rest_check();
+  void rest_check();
+  void freeze_bed();
+  void wake_bed();
+  DiskState resting_disk(std::size_t i) const;
   void process_global_event(double t);
   void try_insert_intruders();
   bool insert_intruder(IntruderInfo& info);
@@ -402,6 +416,15 @@ class Engine {
   EventRecord record_;  // reused by process_disk_event while an observer is set
   double energy0_J_ = 0.0;
   double watchdog_limit_ = 0.0;  // events per disk per 1 ms window (scene value)
+
+  // Rest state: while resting_, every disk is at its stored r (at rest_t0_) shifted by the
+  // floor's displacement since then, with the floor's velocity and no spin; the calendar is
+  // empty. Checks run every rest_check_interval_s_ while rest_allowed().
+  bool resting_ = false;
+  double rest_t0_ = 0.0, rest_floor_y0_ = 0.0, rest_energy_J_ = 0.0;
+  double next_rest_check_s_ = kInf;
+  double rest_check_interval_s_ = 0.01;
+  int rest_quiet_checks_ = 0;
 };
 
 }  // namespace vibrobed

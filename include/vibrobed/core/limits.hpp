@@ -62,6 +62,7 @@ inline constexpr Interval kIntruderMassRatio{1e-3, 1e4};     ///< m_I / m0 [-]
 // Collapse treatment and watchdog.
 inline constexpr double kDefaultVReboundMps = 1e-2;        ///< default minimum rebound [m/s]
 inline constexpr Interval kVReboundMps{0.0, 1.0};          ///< collapse.v_rebound_mps [m/s]
+inline constexpr Interval kRestSpeedMps{0.0, 1.0};         ///< collapse.rest_speed_mps [m/s]
 inline constexpr Interval kWatchdogEventsPerMs{1.0, 1e9};  ///< per disk per ms of sim time
 
 }  // namespace limits

@@ -140,6 +140,12 @@ struct Scene {
   /// rebound would be slower separates at this speed (e_eff = max(e, v_rebound / v)). Bounds
   /// the collision rate of a bed pressed into a crystal on the floor or resting on it.
   double v_rebound_mps = 1e-2;
+  /// Rest state [m/s], in limits::kRestSpeedMps (0: off). While the floor's acceleration
+  /// stays below g (Gamma < 1, no horizontal shaking), a bed whose every disk moves slower
+  /// than this relative to the floor (spin: omega a) at 5 checks 10 ms apart is frozen onto
+  /// the floor, and woken by the next vibration change, insertion or removal. The minimum
+  /// rebound's buzz stays below 1.8e-2 m/s (docs/engine.md, "The rest state").
+  double rest_speed_mps = 3e-2;
 
   // Intruders, inserted at their insert_time_s; ids 0, 1, ... in list order.
   std::vector<IntruderSpec> intruders;
