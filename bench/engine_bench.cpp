@@ -42,7 +42,7 @@ void run(benchmark::State& state, Scene scene, double warmup_s, double slice_s) 
   const double events = static_cast<double>(s.total() - b.total());
   state.counters["disks"] = static_cast<double>(engine.num_disks());
   state.counters["ev_per_s"] = events / wall;
-  state.counters["ns_per_ev"] = 1e9 * wall / events;
+  if (events > 0.0) state.counters["ns_per_ev"] = 1e9 * wall / events;  // a frozen bed: none
   state.counters["RTF"] = sim / wall;
   state.counters["ev_per_sim_s"] = events / sim;
   state.counters["pair_per_sim_s"] = static_cast<double>(s.pair - b.pair) / sim;
@@ -68,14 +68,18 @@ void BM_WavelengthScene(benchmark::State& state) {
   run(state, bed(600, false), 0.3, 0.05);
 }
 // A bed at rest on a still floor (Gamma = 0) and on a floor below g (Gamma = 0.5): the cost
-// of staying at rest with the default collapse treatment (issue 9; docs/engine.md).
-Scene resting(double gamma) {
+// of staying at rest (issue 9; docs/engine.md). Second argument: 1 the rest state (the
+// default, collapse.rest_speed_mps 3e-2), 0 off (the minimum rebound's buzz). Warm-up 0.5 s:
+// landed, and frozen when the rest state is on.
+Scene resting(double gamma, bool rest) {
   Scene s = bed(180, true);
   s.gamma = gamma;
+  if (!rest) s.rest_speed_mps = 0.0;
   return s;
 }
 void BM_RestingBed(benchmark::State& state) {
-  run(state, resting(static_cast<double>(state.range(0)) / 10.0), 0.3, 0.01);
+  run(state, resting(static_cast<double>(state.range(0)) / 10.0, state.range(1) != 0), 0.5,
+      0.01);
 }
 void BM_WideBed(benchmark::State& state) {
   run(state, bed(static_cast<int>(state.range(0)), true), 0.3, 0.01);
@@ -191,8 +195,10 @@ BENCHMARK(BM_WideBed)
     ->MinTime(3.0)
     ->UseRealTime();
 BENCHMARK(BM_RestingBed)
-    ->Arg(0)
-    ->Arg(5)
+    ->Args({0, 1})
+    ->Args({0, 0})
+    ->Args({5, 1})
+    ->Args({5, 0})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
     ->UseRealTime();

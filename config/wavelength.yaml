@@ -161,7 +161,7 @@ collapse:
   # carries them and moves no observable beyond its error (docs/engine.md lists the scenes
   # it does not carry; docs/tradeoff.md). Default: 1e-2. Allowed: [0, 1] (0: off).
   v_rebound_mps: 1e-2
-  # Rest state [m/s]: while the floor accelerates slower than g (Gamma < 1, no horizontal
+  # Rest state [m/s]: while the floor accelerates at most at g (Gamma <= 1, no horizontal
   # shaking), a bed whose every disk is slower than this relative to the floor (now and as it
   # left its last collision; spin as omega * radius) at 5 checks 10 ms apart is frozen onto
   # the floor: it rides the floor rigidly and costs no events until a vibration change, an

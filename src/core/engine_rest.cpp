@@ -2,9 +2,9 @@
 // the floor instead of buzzing at the minimum rebound speed (7.5e6 events per simulated second
 // for the main bed on a still floor).
 //
-// Why it is exact in the limit: while |y_f''| < g (Gamma < 1, no horizontal shaking) a pile
+// Why it is exact in the limit: while |y_f''| <= g (Gamma <= 1, no horizontal shaking) a pile
 // resting on the floor and on itself stays in static equilibrium under the effective gravity
-// g + y_f'' > 0, so every disk moves with the floor. The hard-disk model cannot represent a
+// g + y_f'' >= 0, so every disk moves with the floor. The hard-disk model cannot represent a
 // lasting contact; with the minimum rebound every disk keeps hopping at about v_rebound
 // instead. When every disk is slower than collapse.rest_speed_mps (relative to the floor, spin
 // as omega a), now and as it left its last event, at kQuietChecks checks in a row,
@@ -33,8 +33,10 @@ constexpr double kMinCheckIntervalS = 0.01;
 
 bool Engine::rest_allowed() const {
   if (!(scene_.rest_speed_mps > 0.0) || !(g_ > 0.0)) return false;
-  // The whole current segment (a ramp included) must stay below g; changes wake the bed.
-  if (!(floor_.max_accel() < g_)) return false;
+  // The whole current segment (a ramp included) must stay at or below g (Gamma = 1 exactly:
+  // the contact force only touches 0); changes wake the bed. The tolerance absorbs the
+  // rounding of A = Gamma g / omega^2.
+  if (!(floor_.max_accel() <= g_ * (1.0 + 1e-12))) return false;
   return shake_.still() && shake_changes_.empty();
 }
 

@@ -124,7 +124,7 @@ std::vector<Field> make_fields() {
        "minimum normal rebound speed, 0: off [m/s]"},
       {"collapse.rest_speed_mps", VIBROBED_FIELD(double, rest_speed_mps),
        "a finite number in [0, 1]",
-       "rest state: freeze a bed slower than this on a floor below 1 g, 0: off [m/s]"},
+       "rest state: freeze a bed slower than this on a floor at <= 1 g, 0: off [m/s]"},
       {"run.duration_s", VIBROBED_FIELD(double, duration_s), "a finite number > 0",
        "run length [s]"},
       {"numerics.floor_tolerance_m", VIBROBED_FIELD(double, floor_tolerance_m),

@@ -141,7 +141,7 @@ struct Scene {
   /// the collision rate of a bed pressed into a crystal on the floor or resting on it.
   double v_rebound_mps = 1e-2;
   /// Rest state [m/s], in limits::kRestSpeedMps (0: off). While the floor's acceleration
-  /// stays below g (Gamma < 1, no horizontal shaking), a bed whose every disk moves slower
+  /// stays at or below g (Gamma <= 1, no horizontal shaking), a bed whose every disk moves slower
   /// than this relative to the floor (spin: omega a) at 5 checks 10 ms apart is frozen onto
   /// the floor, and woken by the next vibration change, insertion or removal. The minimum
   /// rebound's buzz stays below 1.8e-2 m/s (docs/engine.md, "The rest state").
@@ -157,7 +157,8 @@ struct Scene {
   double floor_tolerance_m = 1e-14;  ///< floor contact declared when the gap is below this [m]
   /// Watchdog: a run stops with a CollapseError when one disk takes part in more than this
   /// many events within one millisecond of simulated time (a Zeno cascade), instead of
-  /// hanging; in limits::kWatchdogEventsPerMs. Measured legitimate peaks: <= 3840 (Gamma = 1).
+  /// hanging; in limits::kWatchdogEventsPerMs. Largest legitimate peak measured: 8223 (main scene,
+  /// seed 828 of 1-1000, first landing).
   double max_events_per_disk_per_ms = 20000;
 
   // Output rates used by the node and the batch commands (simulated time)
