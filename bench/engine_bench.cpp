@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <ctime>
 
 #include "vibrobed/core/engine.hpp"
 #include "vibrobed/core/event_calendar.hpp"
@@ -24,16 +25,26 @@ Scene bed(int n, bool periodic) {
   return s;
 }
 
+// CPU seconds of this thread: the per-CPU-second figures do not depend on other jobs sharing
+// the cores (issue 14's targets are per CPU second).
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 // Steady state: the first landing of the lattice (t < 0.3 s) is run before timing.
 void run(benchmark::State& state, Scene scene, double warmup_s, double slice_s) {
   Engine engine(scene);
   engine.advance_to(warmup_s);
   const auto start_stats = engine.stats();
   const double start_t = engine.time();
-  double wall = 0.0;
+  double wall = 0.0, cpu = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_s();
     engine.advance_to(engine.time() + slice_s);
+    cpu += thread_cpu_s() - c0;
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   const auto& s = engine.stats().events;
@@ -44,6 +55,8 @@ void run(benchmark::State& state, Scene scene, double warmup_s, double slice_s) 
   state.counters["ev_per_s"] = events / wall;
   if (events > 0.0) state.counters["ns_per_ev"] = 1e9 * wall / events;  // a frozen bed: none
   state.counters["RTF"] = sim / wall;
+  state.counters["ev_per_cpu_s"] = events / cpu;
+  state.counters["RTF_cpu"] = sim / cpu;
   state.counters["ev_per_sim_s"] = events / sim;
   state.counters["pair_per_sim_s"] = static_cast<double>(s.pair - b.pair) / sim;
   state.counters["floor_per_sim_s"] = static_cast<double>(s.floor - b.floor) / sim;
@@ -84,6 +97,21 @@ void BM_RestingBed(benchmark::State& state) {
 void BM_WideBed(benchmark::State& state) {
   run(state, bed(static_cast<int>(state.range(0)), true), 0.3, 0.01);
 }
+// Issue 14's first target: events per CPU second at N = 180 over a 2 s run from the lattice,
+// the first landing included (the main scene without its intruder; target 5e6).
+void BM_FromLattice2s(benchmark::State& state) {
+  double events = 0.0, cpu = 0.0;
+  for (auto _ : state) {
+    const double c0 = thread_cpu_s();
+    Engine engine(bed(180, true));
+    engine.advance_to(2.0);
+    cpu += thread_cpu_s() - c0;
+    events += static_cast<double>(engine.stats().events.total());
+  }
+  state.counters["ev_per_cpu_s"] = events / cpu;
+  state.counters["events"] = events / static_cast<double>(state.iterations());
+}
+
 // The first landing of the initial lattice (t = 0.05-0.25 s), the costliest stretch.
 void BM_FirstLanding(benchmark::State& state) {
   for (auto _ : state) {
@@ -188,9 +216,13 @@ BENCHMARK(BM_Intruders)
 BENCHMARK(BM_MainScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_MainSceneNoIntruder)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_WavelengthScene)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_FromLattice2s)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+// W = 400 d0 (N = 2400): target RTF_cpu >= 2. N = 1e5 (W = 16,667 d0): ns per event within
+// 1.5x of N = 180 (BM_MainSceneNoIntruder).
 BENCHMARK(BM_WideBed)
     ->Arg(2400)
     ->Arg(9600)
+    ->Arg(100000)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(3.0)
     ->UseRealTime();

@@ -31,11 +31,6 @@ source "$BUILD/devel/setup.bash"
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 rm -f "$OUT"/rosbag.bag* "$OUT"/vibrobed.bag* "$OUT"/recorder.txt "$OUT"/result.txt
-export ROS_HOME=$OUT/ros_home
-mkdir -p "$ROS_HOME"
-PORT=$((20000 + RANDOM % 20000))
-export ROS_MASTER_URI=http://localhost:$PORT
-
 PIDS=()
 cleanup() {
   # TERM: a background rosmaster of a script ignores SIGINT
@@ -43,10 +38,9 @@ cleanup() {
   wait 2> /dev/null || true
 }
 trap cleanup EXIT
-rosmaster --core -p "$PORT" > "$OUT/master.log" 2>&1 &
-PIDS+=($!)
-for _ in $(seq 50); do rosparam set /use_sim_time true 2> /dev/null && break; sleep 0.2; done
-rosparam get /use_sim_time > /dev/null || { echo "recorder_vs_rosbag.sh: the master did not start" >&2; exit 2; }
+# shellcheck source=scripts/lib_ros.sh
+source scripts/lib_ros.sh
+start_private_master "$OUT" recorder_vs_rosbag.sh
 
 N=/vibrobed
 TOPICS="$N/intruder/state $N/bed_state $N/performance $N/run_info"

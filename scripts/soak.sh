@@ -74,11 +74,6 @@ rm -f "$OUT"/soak.bag "$OUT"/soak.bag.active "$OUT"/summary.txt "$OUT"/monitor.t
   echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
   echo "loadavg at the start: $(cut -d' ' -f1-3 /proc/loadavg)"
 } > "$OUT/machine.txt"
-export ROS_HOME=$OUT/ros_home
-mkdir -p "$ROS_HOME"
-PORT=$((20000 + RANDOM % 20000))
-export ROS_MASTER_URI=http://localhost:$PORT
-
 PIDS=()
 cleanup() {
   for pid in "${PIDS[@]}"; do kill -INT "$pid" 2>/dev/null || true; done
@@ -93,10 +88,9 @@ cleanup() {
 }
 trap cleanup EXIT
 
-rosmaster --core -p "$PORT" > "$OUT/master.log" 2>&1 &
-PIDS+=($!)
-for _ in $(seq 50); do rosparam set /use_sim_time true 2> /dev/null && break; sleep 0.2; done
-rosparam get /use_sim_time > /dev/null || { echo "soak.sh: the master did not start" >&2; exit 2; }
+# shellcheck source=scripts/lib_ros.sh
+source "$ROOT/scripts/lib_ros.sh"
+start_private_master "$OUT" soak.sh
 
 NODE=/vibrobed
 # The package's recorder (rosbag record's subscriber queue is fixed at 100 messages): a queue of

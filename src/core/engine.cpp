@@ -502,8 +502,11 @@ const ContactLaw& Engine::wall_law(const Disk& a) const {
 
 // --- prediction -------------------------------------------------------------------------
 
-void Engine::consider_pair(std::uint32_t /*i*/, std::uint32_t j, const Vec2& ri, const Vec2& vi,
-                           double shift_x, Disk& di) {
+// Inlined into the cell scans: it runs ~6.5 times per prediction (callgrind: the call itself
+// cost 6 % of all instructions).
+[[gnu::always_inline]] inline void Engine::consider_pair(std::uint32_t /*i*/, std::uint32_t j,
+                                                         const Vec2& ri, const Vec2& vi,
+                                                         double shift_x, Disk& di) {
   const Disk& dj = disks_[j];
   Vec2 rj = position_at(dj, now_);
   rj.x() += shift_x;
@@ -542,9 +545,13 @@ void Engine::predict(std::uint32_t i) {
       stamp_ = 1;
     }
     const int c = grid_.cell_of(static_cast<std::int32_t>(i));
-    const int col = grid_.col(c);
-    row = grid_.row(c);
     const int cols = grid_.cols();
+    const int col = c % cols;
+    row = c / cols;
+    // Rows row-1..row+1 clipped once; the scan order (column, then row) is the one the
+    // trajectories' tie-breaking was fixed with.
+    const int nr0 = row > 0 ? row - 1 : 0;
+    const int nr1 = row + 1 < grid_.rows() ? row + 1 : row;
     for (int dc = -1; dc <= 1; ++dc) {
       int nc = col + dc;
       double shift = 0.0;
@@ -557,10 +564,7 @@ void Engine::predict(std::uint32_t i) {
         nc -= cols;
         shift = width_;
       }
-      for (int dr = -1; dr <= 1; ++dr) {
-        const int nr = row + dr;
-        if (nr < 0 || nr >= grid_.rows()) continue;
-        const int cell = grid_.cell(nc, nr);
+      for (int nr = nr0, cell = nr0 * cols + nc; nr <= nr1; ++nr, cell += cols) {
         for (std::int32_t j = grid_.head(cell); j != CellGrid::kNone; j = grid_.next(j)) {
           if (static_cast<std::uint32_t>(j) != i)
             consider_pair(i, static_cast<std::uint32_t>(j), r, v, shift, d);
