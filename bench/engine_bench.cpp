@@ -91,8 +91,7 @@ Scene resting(double gamma, bool rest) {
   return s;
 }
 void BM_RestingBed(benchmark::State& state) {
-  run(state, resting(static_cast<double>(state.range(0)) / 10.0, state.range(1) != 0), 0.5,
-      0.01);
+  run(state, resting(static_cast<double>(state.range(0)) / 10.0, state.range(1) != 0), 0.5, 0.01);
 }
 void BM_WideBed(benchmark::State& state) {
   run(state, bed(static_cast<int>(state.range(0)), true), 0.3, 0.01);

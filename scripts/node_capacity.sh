@@ -53,24 +53,12 @@ BUILD=${VIBROBED_BUILD_DIR:-build-release}
 source "$BUILD/devel/setup.bash"
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
-{
-  echo "command: $(printf '%q ' bash scripts/node_capacity.sh --widths "$widths" --seconds "$seconds" --warmup "$warmup" --out "$out")"
-  echo "commit: $(git -C "$ROOT" rev-parse HEAD 2>/dev/null || echo unknown)$(git -C "$ROOT" diff --quiet HEAD 2>/dev/null || echo ' (with uncommitted changes)')"
-  echo "start: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
-  echo "uname -a: $(uname -a)"
-  echo "nproc: $(nproc)"
-  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
-  echo "loadavg at the start: $(cut -d' ' -f1-3 /proc/loadavg)"
-} > "$out/machine.txt"
-
-PIDS=()
-cleanup() {
-  for pid in "${PIDS[@]}"; do kill -CONT "$pid" 2> /dev/null || true; kill -TERM "$pid" 2> /dev/null || true; done
-  wait 2> /dev/null || true
-}
-trap cleanup EXIT
 # shellcheck source=scripts/lib_ros.sh
 source scripts/lib_ros.sh
+machine_info "$ROOT" "$(printf '%q ' bash scripts/node_capacity.sh --widths "$widths" --seconds "$seconds" --warmup "$warmup" --out "$out")" > "$out/machine.txt"
+
+PIDS=()
+trap stop_pids_term EXIT
 start_private_master "$out" node_capacity.sh
 
 for w in ${widths//,/ }; do

@@ -32,14 +32,9 @@ mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 rm -f "$OUT"/rosbag.bag* "$OUT"/vibrobed.bag* "$OUT"/recorder.txt "$OUT"/result.txt
 PIDS=()
-cleanup() {
-  # TERM: a background rosmaster of a script ignores SIGINT
-  for pid in "${PIDS[@]}"; do kill -CONT "$pid" 2> /dev/null || true; kill -TERM "$pid" 2> /dev/null || true; done
-  wait 2> /dev/null || true
-}
-trap cleanup EXIT
 # shellcheck source=scripts/lib_ros.sh
 source scripts/lib_ros.sh
+trap stop_pids_term EXIT
 start_private_master "$OUT" recorder_vs_rosbag.sh
 
 N=/vibrobed
@@ -74,7 +69,7 @@ wait "$VR" || VR_RC=$?
 kill -INT "$NODE"
 wait "$NODE" || true
 trap - EXIT
-cleanup
+stop_pids_term
 
 RC=0
 python3 - "$OUT" "$VR_RC" "$STOPS" "$STOP_S" <<'EOF' || RC=$?

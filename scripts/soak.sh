@@ -65,15 +65,9 @@ mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 rm -f "$OUT"/soak.bag "$OUT"/soak.bag.active "$OUT"/summary.txt "$OUT"/monitor.txt "$OUT"/recorder.txt \
   "$OUT"/loadavg.csv "$OUT"/machine.txt
-{
-  echo "command: $(printf '%q ' env SOAK_RTF="${SOAK_RTF:-0}" NODE_NICE="$NODE_NICE" bash scripts/soak.sh "$@")"
-  echo "commit: $(git -C "$ROOT" rev-parse HEAD 2>/dev/null || echo unknown)$(git -C "$ROOT" diff --quiet HEAD 2>/dev/null || echo ' (with uncommitted changes)')"
-  echo "start: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
-  echo "uname -a: $(uname -a)"
-  echo "nproc: $(nproc)"
-  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
-  echo "loadavg at the start: $(cut -d' ' -f1-3 /proc/loadavg)"
-} > "$OUT/machine.txt"
+# shellcheck source=scripts/lib_ros.sh
+source "$ROOT/scripts/lib_ros.sh"
+machine_info "$ROOT" "$(printf '%q ' env SOAK_RTF="${SOAK_RTF:-0}" NODE_NICE="$NODE_NICE" bash scripts/soak.sh "$@")" > "$OUT/machine.txt"
 PIDS=()
 cleanup() {
   for pid in "${PIDS[@]}"; do kill -INT "$pid" 2>/dev/null || true; done
@@ -88,8 +82,6 @@ cleanup() {
 }
 trap cleanup EXIT
 
-# shellcheck source=scripts/lib_ros.sh
-source "$ROOT/scripts/lib_ros.sh"
 start_private_master "$OUT" soak.sh
 
 NODE=/vibrobed

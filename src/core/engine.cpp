@@ -454,13 +454,19 @@ void Engine::advance(std::uint32_t i) {
 }
 
 DiskState Engine::disk(std::size_t i) const {
-  if (resting_) return resting_disk(i);
   const Disk& d = disks_[i];
   DiskState s;
-  s.position_m = position_at(d, now_);
-  s.velocity_mps = velocity_at(d, now_);
-  s.theta_rad = d.theta + (rotation_ ? d.omega * (now_ - d.t_local) : 0.0);
-  s.omega_radps = d.omega;
+  if (resting_) {  // frozen onto the floor (engine_rest.cpp)
+    s.position_m = Vec2(d.r.x(), d.r.y() + floor_.y(now_) - rest_floor_y0_);
+    s.velocity_mps = Vec2(0.0, floor_.vy(now_));
+    s.theta_rad = d.theta;
+    s.omega_radps = 0.0;
+  } else {
+    s.position_m = position_at(d, now_);
+    s.velocity_mps = velocity_at(d, now_);
+    s.theta_rad = d.theta + (rotation_ ? d.omega * (now_ - d.t_local) : 0.0);
+    s.omega_radps = d.omega;
+  }
   s.radius_m = d.radius;
   s.mass_kg = d.mass;
   s.inertia_kgm2 = d.inertia;
@@ -1057,8 +1063,7 @@ double Engine::kinetic_energy_J() const {
   double e = 0.0;
   if (resting_) {
     for (std::size_t i = 0; i < disks_.size(); ++i)
-      if (disks_[i].radius > 0.0)
-        e += 0.5 * disks_[i].mass * resting_disk(i).velocity_mps.squaredNorm();
+      if (disks_[i].radius > 0.0) e += 0.5 * disks_[i].mass * disk(i).velocity_mps.squaredNorm();
     return e;
   }
   for (const Disk& d : disks_) {
@@ -1072,7 +1077,7 @@ double Engine::potential_energy_J() const {
   double e = 0.0;
   if (resting_) {
     for (std::size_t i = 0; i < disks_.size(); ++i)
-      if (disks_[i].radius > 0.0) e += disks_[i].mass * g_ * resting_disk(i).position_m.y();
+      if (disks_[i].radius > 0.0) e += disks_[i].mass * g_ * disk(i).position_m.y();
     return e;
   }
   for (const Disk& d : disks_) e += d.mass * g_ * position_at(d, now_).y();

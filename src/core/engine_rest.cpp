@@ -119,20 +119,4 @@ void Engine::wake_bed() {
   schedule_rest_check();
 }
 
-DiskState Engine::resting_disk(std::size_t i) const {
-  const Disk& d = disks_[i];
-  DiskState s;
-  s.position_m = Vec2(d.r.x(), d.r.y() + floor_.y(now_) - rest_floor_y0_);
-  s.velocity_mps = Vec2(0.0, floor_.vy(now_));
-  s.theta_rad = d.theta;
-  s.omega_radps = 0.0;
-  s.radius_m = d.radius;
-  s.mass_kg = d.mass;
-  s.inertia_kgm2 = d.inertia;
-  s.image_x = d.image_x;
-  s.intruder = d.intruder;
-  s.intruder_id = d.intruder_id;
-  return s;
-}
-
 }  // namespace vibrobed

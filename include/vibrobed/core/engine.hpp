@@ -358,7 +358,6 @@ class Engine {
   void rest_check();
   void freeze_bed();
   void wake_bed();
-  DiskState resting_disk(std::size_t i) const;
   void process_global_event(double t);
   void try_insert_intruders();
   bool insert_intruder(IntruderInfo& info);
