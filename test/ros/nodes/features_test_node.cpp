@@ -9,7 +9,8 @@
 //  - ~remove_intruder refuses an unknown id with the reason, and a removal puts a granule back;
 //  - ~set_vibration's horizontal fields reach the engine; bad values are refused, naming them;
 //  - ~run_protocol completes a 2-step protocol with feedback and a result, aborts a bad step
-//    with the engine's message, and reports a preemption.
+//    with the engine's message, and reports a preemption;
+//  - a live floor below 1 g brings the bed to rest, after which it costs no events.
 // The tests run in the order written and share one node.
 #include <algorithm>
 #include <cmath>
@@ -33,6 +34,7 @@
 #include "vibrobed/InsertIntruder.h"
 #include "vibrobed/IntruderArray.h"
 #include "vibrobed/IntruderState.h"
+#include "vibrobed/Performance.h"
 #include "vibrobed/RemoveIntruder.h"
 #include "vibrobed/RunProtocolAction.h"
 #include "vibrobed/SetVibration.h"
@@ -55,6 +57,8 @@ struct Observed {
   vibrobed::BedState bed;
   bool have_bed = false;
   visualization_msgs::MarkerArray markers;
+  vibrobed::Performance performance;
+  int performance_count = 0;
 };
 Observed g_seen;
 
@@ -75,6 +79,11 @@ void on_bed(const vibrobed::BedState::ConstPtr& m) {
   std::lock_guard<std::mutex> lock(g_seen.mutex);
   g_seen.bed = *m;
   g_seen.have_bed = true;
+}
+void on_performance(const vibrobed::Performance::ConstPtr& m) {
+  std::lock_guard<std::mutex> lock(g_seen.mutex);
+  g_seen.performance = *m;
+  ++g_seen.performance_count;
 }
 void on_markers(const visualization_msgs::MarkerArray::ConstPtr& m) {
   std::lock_guard<std::mutex> lock(g_seen.mutex);
@@ -503,6 +512,38 @@ TEST(VibrobedFeatures, RunProtocolPreemptionReportsPreempted) {
   EXPECT_NEAR(last_vibration().frequency_hz, 11.0, 1e-9);
 }
 
+// Issue 9 through the node: Gamma 0.5 without shaking (a protocol step; the shaking of the
+// tests above stops), then the bed comes to rest and is frozen onto the floor
+// (src/core/engine_rest.cpp): a one-second ~performance window reports no events while the
+// clock runs. Before the rest state such a bed took ~7e6 events per simulated second.
+TEST(VibrobedFeatures, ALiveFloorBelowOneGBringsTheBedToRestAtNoCost) {
+  ASSERT_TRUE(g_client->waitForServer(ros::Duration(10.0)));
+  vibrobed::RunProtocolGoal goal;
+  vibrobed::VibrationStep still = step(0.0, 10.0, 0.5, 0.0);
+  still.horizontal_amplitude_m = 0.0;  // off
+  goal.steps = {still};
+  FeedbackLog log;
+  send(goal, log);
+  ASSERT_TRUE(g_client->waitForResult(ros::Duration(30.0)));
+  EXPECT_EQ(g_client->getState(), actionlib::SimpleClientGoalState::SUCCEEDED)
+      << g_client->getState().getText();
+  int count0 = 0;
+  {
+    std::lock_guard<std::mutex> lock(g_seen.mutex);
+    count0 = g_seen.performance_count;
+  }
+  EXPECT_TRUE(wait_until(
+      [count0] {
+        std::lock_guard<std::mutex> lock(g_seen.mutex);
+        const auto& p = g_seen.performance;
+        return g_seen.performance_count > count0 && p.events_per_sim_second == 0.0 &&
+               p.real_time_factor > 0.0;
+      },
+      30.0))
+      << "no ~performance window without events: last events per simulated second "
+      << g_seen.performance.events_per_sim_second;
+}
+
 int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "features_test");
@@ -515,6 +556,7 @@ int main(int argc, char** argv) {
   ros::Subscriber s3 = nh.subscribe("/vibrobed/intruder/state", 5000, on_intruder_state, hints);
   ros::Subscriber s4 = nh.subscribe("/vibrobed/bed_state", 10, on_bed, hints);
   ros::Subscriber s5 = nh.subscribe("/vibrobed/markers", 2, on_markers, hints);
+  ros::Subscriber s6 = nh.subscribe("/vibrobed/performance", 10, on_performance, hints);
   g_tf = std::make_unique<tf2_ros::Buffer>(ros::Duration(60.0));
   tf2_ros::TransformListener listener(*g_tf);
   g_client = std::make_unique<Client>(nh, "/vibrobed/run_protocol");
