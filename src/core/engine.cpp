@@ -830,7 +830,28 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   const bool tc = scene_.collapse == CollapseModel::TC &&
                   (now_ - a.last_collision < scene_.tc_s || now_ - b.last_collision < scene_.tc_s);
   const ContactLaw& law = pair_law(a, b);
-  const CollisionOutcome out = resolve_collision(ba, bb, n, law, tc);
+  CollisionOutcome out = resolve_collision(ba, bb, n, law, tc);
+  // A collapse rule that would send a disk straight into a contact behind it feeds a cascade
+  // around the jammed contacts instead: the touching cluster is resolved plastically at once
+  // (engine_jam.cpp).
+  if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters &&
+      (blocked_behind(i, j, -n) || blocked_behind(j, i, n))) {
+    const double gn = out.normal_speed_mps;
+    resolve_jam(i, j, n, rec);
+    if (rec) {
+      rec->gap_m = dr.norm() - sigma;
+      rec->normal = n;
+      rec->law = law;
+      rec->outcome = CollisionOutcome{};
+      rec->outcome.approaching = true;
+      rec->outcome.plastic = true;
+      rec->outcome.normal_speed_mps = gn;
+      rec->outcome.e = 0.0;
+    }
+    ++a.counter;
+    ++b.counter;
+    return;
+  }
   if (rec) {
     rec->gap_m = dr.norm() - sigma;
     rec->normal = n;

@@ -229,6 +229,10 @@ std::string to_text(const RunSummary& s) {
       s.stats.restitution_clamps);
   out += fmt::format("watchdog gauge     at most {} events of one disk within 1 ms\n",
                      s.stats.max_disk_events_per_ms);
+  if (s.stats.jam_clusters > 0)
+    out += fmt::format(
+        "jammed clusters    {} ({} disks in all, {} moved on rigidly; docs/engine.md)\n",
+        s.stats.jam_clusters, s.stats.jam_members, s.stats.jam_rigid);
   if (s.stats.rest_freezes > 0)
     out += fmt::format("rest state         frozen {} times, woken {} times{}\n",
                        s.stats.rest_freezes, s.stats.rest_wakes,
@@ -305,7 +309,8 @@ std::string to_json(const RunSummary& s) {
       "\"ceiling\": {}, \"wall\": {}, \"cell_crossing\": {}, \"other\": {}}}, \"stale\": {}, "
       "\"repairs\": {{\"overlap\": {}, \"below_floor\": {}, \"floor_lifts\": {}}}, "
       "\"collapse\": {{\"vcrit\": {}, \"tc\": {}, \"min_rebound\": {}, \"restitution_clamps\": "
-      "{}}}, \"rest\": {{\"freezes\": {}, \"wakes\": {}}}, "
+      "{}}}, \"jam\": {{\"clusters\": {}, \"members\": {}, \"rigid\": {}}}, "
+      "\"rest\": {{\"freezes\": {}, \"wakes\": {}}}, "
       "\"max_disk_events_per_ms\": {}, "
       "\"kinetic_energy_J\": {}, \"energy_balance_error_J\": {}, \"intruders\": {}, "
       "\"vibration\": {}}}",
@@ -314,9 +319,9 @@ std::string to_json(const RunSummary& s) {
       per_s(e.floor, t), per_s(e.ceiling, t), per_s(e.wall, t), per_s(e.cell_crossing, t),
       per_s(e.other, t), e.stale, s.stats.overlap_repairs, s.stats.below_floor_repairs,
       s.stats.floor_lifts, s.stats.vcrit_activations, s.stats.tc_activations, s.stats.min_rebounds,
-      s.stats.restitution_clamps, s.stats.rest_freezes, s.stats.rest_wakes,
-      s.stats.max_disk_events_per_ms, s.kinetic_energy_J, s.energy_balance_error_J,
-      json_intruders(s.intruders), json_vibration(s.vibration));
+      s.stats.restitution_clamps, s.stats.jam_clusters, s.stats.jam_members, s.stats.jam_rigid,
+      s.stats.rest_freezes, s.stats.rest_wakes, s.stats.max_disk_events_per_ms, s.kinetic_energy_J,
+      s.energy_balance_error_J, json_intruders(s.intruders), json_vibration(s.vibration));
 }
 
 }  // namespace vibrobed::experiment

@@ -122,6 +122,8 @@ std::vector<Field> make_fields() {
        "TC model contact duration [s]"},
       {"collapse.v_rebound_mps", VIBROBED_FIELD(double, v_rebound_mps), "a finite number in [0, 1]",
        "minimum normal rebound speed, 0: off [m/s]"},
+      {"collapse.jam_clusters", VIBROBED_FIELD(bool, jam_clusters), "true or false",
+       "resolve a collapse rule's jammed contacts as one plastic cluster"},
       {"collapse.rest_speed_mps", VIBROBED_FIELD(double, rest_speed_mps),
        "a finite number in [0, 1]",
        "rest state: freeze a bed slower than this on a floor at <= 1 g, 0: off [m/s]"},

@@ -8,6 +8,11 @@
 // new law, a changed default) changes them on purpose: record the new values with the
 // message's "got" and say so in the commit and in docs/performance.md. A change that claims to
 // be a pure optimisation must leave them as they are.
+//
+// Re-recorded on purpose once: the jammed-contact treatment (engine_jam.cpp, issue 9) changed
+// walls (1 cluster, at t = 0.93 s), wide (1 cluster, at its first landing, 0.12 s) and
+// gamma0.5 (74,222 clusters before it comes to rest); main, intruders, shake and ramp take no
+// cluster and kept their hashes.
 #include <gtest/gtest.h>
 
 #include <cinttypes>
@@ -68,12 +73,12 @@ Scene golden_scene(const std::string& name) {
 TEST(EngineGolden, TrajectoriesAreBitIdenticalToTheRecordedBuild) {
   const Golden cases[] = {
       {"main", 1.0, 143786, 0xe8ff11ab55a761fcull},
-      {"walls", 1.0, 474242, 0xfdf56b0b8c6df837ull},
+      {"walls", 1.0, 474195, 0xc0e8d424fc6b8f53ull},
       {"intruders", 1.5, 215017, 0x0f8bfc878228f611ull},
       {"shake", 1.0, 167247, 0xd7f710cc106c6d0eull},
       {"ramp", 1.2, 176252, 0x956453a0c0d9c6b8ull},
-      {"wide", 0.5, 1114041, 0xbb149f5a32ffefe6ull},
-      {"gamma0.5", 1.0, 864588, 0x5fa4b052f3fb0909ull},
+      {"wide", 0.5, 1114608, 0xa3a1900897f5c9edull},
+      {"gamma0.5", 1.0, 546270, 0x5828297fcffb1daaull},
   };
   for (const Golden& g : cases) {
     Engine e(golden_scene(g.name));

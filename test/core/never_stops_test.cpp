@@ -296,11 +296,11 @@ TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
               runs, stops.size());
   for (const std::string& stop : stops)
     std::printf("[ stopped  ] %s\n", stop.substr(0, 400).c_str());
-  // OPEN (docs/engine.md, "Open: random scenes that still stop"): the target is 0.
-  // Measured with this seed: 4 of 20 stopped with mu drawn from [0, 10], 2 of 20 with mu in
-  // [0, 2] (both periodic, 4 and 21 d0 wide, live changes). The invariants hold in every case
-  // (asserted above); this bound only keeps the number of such stops from growing.
-  EXPECT_LE(stops.size(), 2u);
+  // The target: 0. Before the jammed-contact treatment (engine_jam.cpp) 2 of these 20
+  // stopped (both periodic, 4 and 21 d0 wide: rings of disks filling the box, and a disk
+  // pinned between the ceiling and a light intruder); with it 0 of 20, and 0 of 60 with
+  // rapidcheck seed 7 (docs/engine.md, "Jammed contacts").
+  EXPECT_EQ(stops.size(), 0u);
 }
 #else
 TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
@@ -479,10 +479,14 @@ TEST(NeverStopsLimits, LiveRequestsAskTheSameLimits) {
 
 // --- the watchdog -----------------------------------------------------------------------------
 
-// No remedy at all (vcrit, v_crit = 0, no minimum rebound, e = 0): the first landing is a
-// Zeno cascade. The per-disk watchdog fires after at most limit x (disks in the cascade)
-// events, so the events before it fires do not grow with N (bounded wall time). The hint
-// names a remedy that is not set.
+// No remedy at all (vcrit, v_crit = 0, no minimum rebound, constant e = 0.2): the first
+// landing is a Zeno cascade (floor bounces shrink geometrically). With e = 0, the scene this
+// test used before, it no longer is: plastic pairs are left at a round-off closing speed,
+// which pair_contact_time ignores. The ratio below depends on how many disks cascade at
+// once: 3.0 here; 8.1 at e = 0.5, where the whole floor layer cascades together (measured
+// with a scratch loop over e0, docs/engine.md "The watchdog"). The per-disk watchdog fires after at
+// most limit x (disks in the cascade) events, so the events before it fires do not grow with N
+// (bounded wall time). The hint names a remedy that is not set.
 TEST(NeverStopsWatchdog, FiresAfterABoundedNumberOfEventsWhateverN) {
   std::vector<std::uint64_t> events;
   for (int n : {180, 1800}) {
@@ -493,7 +497,7 @@ TEST(NeverStopsWatchdog, FiresAfterABoundedNumberOfEventsWhateverN) {
     s.v_crit_mps = 0.0;
     s.v_rebound_mps = 0.0;
     s.restitution = RestitutionModel::Constant;
-    s.granule_granule.e0 = s.granule_wall.e0 = 1.0;
+    s.granule_granule.e0 = s.granule_wall.e0 = 0.8;  // e = 0.2
     s.max_events_per_disk_per_ms = 2000;
     Engine e(s);
     std::string message;

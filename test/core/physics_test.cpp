@@ -492,10 +492,21 @@ TEST(PhysicsEnergy, BalanceFromObservedStatesMatchesSnapshotsAndTheEngineBooks) 
   };
   const double e0 = total();
   double floor_work = 0.0, pair_loss = 0.0, wall_loss = 0.0, max_pair_gain = 0.0, max_kinetic = 0.0;
+  int clusters = 0, clusters_pushed = 0;
   e.set_event_observer([&](const EventRecord& r) {
     double de = energy_J(r.after_i, g) - energy_J(r.before_i, g);
     if (r.j >= 0) de += energy_J(r.after_j, g) - energy_J(r.before_j, g);
-    const double scale = energy_J(r.before_i, 0.0) + (r.j >= 0 ? energy_J(r.before_j, 0.0) : 0.0);
+    double scale = energy_J(r.before_i, 0.0) + (r.j >= 0 ? energy_J(r.before_j, 0.0) : 0.0);
+    // A jammed cluster (engine_jam.cpp): the other disks it moved count too.
+    for (std::size_t k = 0; k < r.cluster.size(); ++k) {
+      de += energy_J(r.cluster_after[k], g) - energy_J(r.cluster_before[k], g);
+      scale += energy_J(r.cluster_before[k], 0.0);
+    }
+    if (r.cluster_floor_work) {
+      ++clusters_pushed;
+      floor_work += de;
+      return;
+    }
     switch (r.type) {
       case EventType::Floor:
         floor_work += de;
@@ -505,7 +516,8 @@ TEST(PhysicsEnergy, BalanceFromObservedStatesMatchesSnapshotsAndTheEngineBooks) 
         // Only the minimum rebound (normal separation at exactly v_rebound) may add energy.
         const Vec2 n = separation(r.before_i, r.before_j, e.width_m(), true).normalized();
         const double rebound = -closing_speed(r.after_i, r.after_j, n);
-        if (rebound > s.v_rebound_mps * (1 + 1e-9))
+        if (r.outcome.plastic) ++clusters;
+        if (rebound > s.v_rebound_mps * (1 + 1e-9) || r.outcome.plastic)
           max_pair_gain = std::max(max_pair_gain, de - 1e-12 * scale);
         break;
       }
@@ -524,8 +536,10 @@ TEST(PhysicsEnergy, BalanceFromObservedStatesMatchesSnapshotsAndTheEngineBooks) 
     max_kinetic = std::max(max_kinetic, e.kinetic_energy_J());
     max_err = std::max(max_err, std::abs(err));
   }
-  std::printf("energy: floor work %.4e J, pair loss %.4e J, wall loss %.4e J, max error %.2e J\n",
-              floor_work, pair_loss, wall_loss, max_err);
+  std::printf(
+      "energy: floor work %.4e J, pair loss %.4e J, wall loss %.4e J, max error %.2e J; jammed "
+      "clusters %d (+%d pushed by the floor)\n",
+      floor_work, pair_loss, wall_loss, max_err, clusters, clusters_pushed);
   EXPECT_LE(max_err, 1e-9 * max_kinetic) << "snapshots disagree with the observed events";
   EXPECT_LE(max_pair_gain, 0.0) << "a pair collision gained energy";
   EXPECT_GT(pair_loss, 0.0);

@@ -53,6 +53,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
   EXPECT_EQ(a.v_crit_mps, b.v_crit_mps);
   EXPECT_EQ(a.tc_s, b.tc_s);
   EXPECT_EQ(a.v_rebound_mps, b.v_rebound_mps);
+  EXPECT_EQ(a.jam_clusters, b.jam_clusters);
   EXPECT_EQ(a.rest_speed_mps, b.rest_speed_mps);
   EXPECT_EQ(a.horizontal_amplitude_m, b.horizontal_amplitude_m);
   EXPECT_EQ(a.horizontal_frequency_hz, b.horizontal_frequency_hz);

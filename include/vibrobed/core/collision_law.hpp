@@ -52,6 +52,7 @@ struct CollisionOutcome {
   bool below_v_crit = false;
   bool forced_elastic = false;   ///< e set to 1 by the caller (TC model)
   bool min_rebound = false;      ///< e raised to v_rebound / g_n by the minimum rebound
+  bool plastic = false;          ///< the engine resolved a jammed cluster (engine_jam.cpp)
   double impulse_n = 0.0;        ///< normal impulse on body a along n [N s] (<= 0)
   double impulse_t = 0.0;        ///< tangential impulse on body a along t [N s]
   double energy_change_J = 0.0;  ///< kinetic energy after minus before, finite-mass bodies

@@ -55,6 +55,10 @@ struct RunStats {
   std::uint64_t vcrit_activations = 0;    ///< collisions made elastic by the v_crit rule
   std::uint64_t tc_activations = 0;       ///< collisions made elastic by the TC model
   std::uint64_t min_rebounds = 0;         ///< collisions raised to the minimum rebound speed
+  std::uint64_t jam_clusters = 0;         ///< jammed collisions resolved as a plastic cluster
+  std::uint64_t jam_members = 0;          ///< disks in those clusters, summed
+  std::uint64_t jam_sweeps = 0;           ///< Gauss-Seidel sweeps over their contacts, summed
+  std::uint64_t jam_rigid = 0;            ///< clusters the sweeps did not settle, moved on rigidly
   std::uint64_t floor_root_iterations = 0;
   std::uint64_t sliding_collisions = 0;  ///< Coulomb branch taken
   std::uint64_t floor_lifts = 0;         ///< resting disks lifted off a pushing floor
@@ -111,6 +115,13 @@ struct EventRecord {
   bool forced_elastic = false;   ///< TC model made it elastic
   CollisionOutcome outcome;      ///< what the collision law did (pair and boundary events)
   DiskState before_i, after_i, before_j, after_j;
+  /// A jammed pair resolved as a cluster (outcome.plastic, engine_jam.cpp): the other disks
+  /// whose velocities it changed, with their states before and after, and whether a moving
+  /// boundary (a pushing floor, a shaking wall) worked on it: its energy change is then floor
+  /// work, else a loss.
+  std::vector<std::uint32_t> cluster;
+  std::vector<DiskState> cluster_before, cluster_after;
+  bool cluster_floor_work = false;
 };
 
 /// The geometric checks of Engine::check_invariants over any set of disk states: overlaps
@@ -358,6 +369,22 @@ class Engine {
   void rest_check();
   void freeze_bed();
   void wake_bed();
+  // Jammed contacts (engine_jam.cpp).
+  bool blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& dir) const;
+  void resolve_jam(std::uint32_t i, std::uint32_t j, const Vec2& n, EventRecord* rec);
+  template <class F>
+  void for_each_touching(std::uint32_t i, F&& f) const;
+  struct JamContact {
+    std::uint32_t a;
+    std::int32_t b;  // < 0: a boundary moving at vb (-2: the floor)
+    Vec2 n;          // from a towards b
+    Vec2 vb;
+    double sigma;
+  };
+  std::vector<std::int32_t> jam_slot_;
+  std::vector<std::uint32_t> jam_members_;
+  std::vector<Vec2> jam_v_, jam_v_before_;
+  std::vector<JamContact> jam_contacts_;
   void process_global_event(double t);
   void try_insert_intruders();
   bool insert_intruder(IntruderInfo& info);

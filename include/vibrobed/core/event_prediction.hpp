@@ -11,16 +11,25 @@
 
 namespace vibrobed {
 
+/// A pair closing slower than kSlowestClosingRate_per_s x sigma (1.5e-13 m/s for two 1.5 mm
+/// disks) is at rest against each other, not colliding: a plastic contact in a jammed solid
+/// (engine_jam.cpp) leaves its pair at a relative speed of round-off (~1e-17 m/s), and a
+/// collision at that speed would repeat at once. Such a pair may overlap by at most
+/// 1e-10 sigma per second until either disk's next event.
+constexpr double kSlowestClosingRate_per_s = 1e-10;
+
 /// Earliest tau >= 0 with |dr + dv tau| = sigma while closing, where dr = r_b - r_a and
-/// dv = v_b - v_a now. A pair that is not closing (dr.dv >= 0) never collides, even when it
-/// overlaps slightly (floating-point overlap after a collision is ignored while receding).
-/// A pair that overlaps or touches and is closing collides now (tau = 0): `*repair` is set
-/// to true when it overlaps (|dr| < sigma), so the caller can count it.
+/// dv = v_b - v_a now. A pair that is not closing (dr.dv >= 0, or closing slower than the
+/// rate above) never collides, even when it overlaps slightly (floating-point overlap after
+/// a collision is ignored while receding). A pair that overlaps or touches and is closing
+/// collides now (tau = 0): `*repair` is set to true when it overlaps (|dr| < sigma), so the
+/// caller can count it.
 inline double pair_contact_time(const Vec2& dr, const Vec2& dv, double sigma,
                                 bool* repair = nullptr) {
   if (repair) *repair = false;
   const double b = dr.dot(dv);
-  if (b >= 0.0) return kInf;  // receding or tangential: never closes
+  // Receding, tangential, or closing at round-off speed: never closes. (b ~ -|dr| v_close.)
+  if (b >= -kSlowestClosingRate_per_s * sigma * sigma) return kInf;
   const double c = dr.squaredNorm() - sigma * sigma;
   if (c <= 0.0) {  // touching or overlapping, and closing: collide now
     if (repair && c < 0.0) *repair = true;

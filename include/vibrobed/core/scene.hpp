@@ -140,6 +140,11 @@ struct Scene {
   /// rebound would be slower separates at this speed (e_eff = max(e, v_rebound / v)). Bounds
   /// the collision rate of a bed pressed into a crystal on the floor or resting on it.
   double v_rebound_mps = 1e-2;
+  /// Jammed contacts: a collision that takes a collapse rule (TC or the minimum rebound)
+  /// while a disk touches something on the side it would rebound towards is resolved as one
+  /// plastic, frictionless cluster of the touching disks it reaches (engine_jam.cpp). Off:
+  /// such a solid can stop the run (a ring of disks that fills a periodic box).
+  bool jam_clusters = true;
   /// Rest state [m/s], in limits::kRestSpeedMps (0: off). While the floor's acceleration
   /// stays at or below g (Gamma <= 1, no horizontal shaking), a bed whose every disk moves slower
   /// than this relative to the floor (spin: omega a) at 5 checks 10 ms apart is frozen onto
