@@ -837,7 +837,7 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters &&
       (blocked_behind(i, j, -n) || blocked_behind(j, i, n))) {
     const double gn = out.normal_speed_mps;
-    resolve_jam(i, j, n, rec);
+    resolve_jam(i, static_cast<std::int32_t>(j), n, rec);
     if (rec) {
       rec->gap_m = dr.norm() - sigma;
       rec->normal = n;
@@ -890,6 +890,28 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, const Vec2& bounda
     rec->normal = n;
     rec->boundary_vy_mps = boundary_v.y();
     rec->boundary_vx_mps = boundary_v.x();
+  }
+  // Jammed against a disk behind it (engine_jam.cpp): a still wall or the ceiling. The floor
+  // and a shaking wall keep their rules (lift_off_floor, the minimum rebound): a disk left at
+  // their velocity would meet them again at once.
+  if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters) {
+    const bool eligible = n.y() >= 0.0 && boundary_v.x() == 0.0 && boundary_v.y() == 0.0;
+    if (eligible && blocked_behind(i, i, -n)) {
+      const double gn = out.normal_speed_mps;
+      resolve_jam(i, -1, n, rec);
+      if (rec) {
+        rec->law = law;
+        rec->outcome = CollisionOutcome{};
+        rec->outcome.approaching = true;
+        rec->outcome.plastic = true;
+        rec->outcome.normal_speed_mps = gn;
+        rec->outcome.e = 0.0;
+      }
+      ++a.counter;
+      return;
+    }
+  }
+  if (rec) {
     rec->law = law;
     rec->forced_elastic = tc;
     rec->outcome = out;

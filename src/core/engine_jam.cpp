@@ -10,7 +10,8 @@
 // contacts").
 //
 // So a collision that takes a collapse rule, where either disk touches another disk or a
-// boundary on the side it would rebound towards, is resolved as a plastic cluster instead:
+// boundary on the side it would rebound towards, is resolved as a plastic cluster instead
+// (also a disk's collision with a still wall or the ceiling, when it touches a disk behind):
 // every touching contact that the impulse reaches is made non-approaching at once (projected
 // Gauss-Seidel over the contacts, frictionless, e = 0), so the relative speeds inside the
 // solid end at round-off (pair_contact_time ignores those) instead of circulating. Plastic
@@ -35,10 +36,11 @@ namespace {
 // Touching: a gap below 1e-9 d0. Disks in a jammed ring sit at gaps of the rounding of their
 // positions (1e-19 m for d0 = 1.5 mm); a gap this small elsewhere has probability ~0.
 constexpr double kTouchGapD0 = 1e-9;
-// A cluster stops growing at this many disks, and the solve after this many sweeps: what is
-// left approaching then collides as usual (and may start another cluster).
+// A cluster stops growing at this many disks. After this many sweeps without convergence it
+// is moved on rigidly: fewer sweeps cost less and jam less afterwards (main scene seed 94, 2 s:
+// 5.0 s of CPU with 50 sweeps, 2.1 s with 20, 0.92 s with 10, 1.3 s with 3).
 constexpr std::size_t kMaxClusterDisks = 512;
-constexpr int kMaxSweeps = 50;
+constexpr int kMaxSweeps = 10;
 constexpr std::int32_t kFloorContact = -2;  // JamContact::b of the floor (other boundaries: -1)
 }  // namespace
 
@@ -103,7 +105,7 @@ bool Engine::blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& 
   return blocked;
 }
 
-void Engine::resolve_jam(std::uint32_t i, std::uint32_t j, const Vec2& n_ij, EventRecord* rec) {
+void Engine::resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n_ij, EventRecord* rec) {
   if (jam_slot_.size() != disks_.size()) jam_slot_.assign(disks_.size(), -1);
   jam_members_.clear();
   jam_v_.clear();
@@ -154,9 +156,13 @@ void Engine::resolve_jam(std::uint32_t i, std::uint32_t j, const Vec2& n_ij, Eve
     });
   };
   join(i);
-  join(j);
-  jam_contacts_.push_back(
-      {i, static_cast<std::int32_t>(j), n_ij, Vec2::Zero(), disks_[i].radius + disks_[j].radius});
+  if (j >= 0) {
+    const std::uint32_t uj = static_cast<std::uint32_t>(j);
+    join(uj);
+    jam_contacts_.push_back({i, j, n_ij, Vec2::Zero(), disks_[i].radius + disks_[uj].radius});
+  } else {  // a still wall or the ceiling (collide_boundary)
+    jam_contacts_.push_back({i, -1, n_ij, Vec2::Zero(), 0.0});
+  }
   double ke_before = 0.0;
   bool boundary_worked = false;  // a moving boundary (pushing floor, shaking wall) acted
   int sweep = 0;
@@ -251,7 +257,7 @@ void Engine::resolve_jam(std::uint32_t i, std::uint32_t j, const Vec2& n_ij, Eve
     rec->cluster_floor_work = boundary_worked;
     for (std::size_t m = 0; m < jam_members_.size(); ++m) {
       const std::uint32_t k = jam_members_[m];
-      if (k == i || k == j) continue;
+      if (k == i || static_cast<std::int32_t>(k) == j) continue;
       rec->cluster.push_back(k);
       DiskState before = disk(k);
       before.velocity_mps = jam_v_before_[m];
@@ -262,11 +268,11 @@ void Engine::resolve_jam(std::uint32_t i, std::uint32_t j, const Vec2& n_ij, Eve
   // The other members moved on: new counters and predictions (i and j: the caller's).
   for (std::uint32_t k : jam_members_) {
     jam_slot_[k] = -1;
-    if (k == i || k == j) continue;
+    if (k == i || static_cast<std::int32_t>(k) == j) continue;
     ++disks_[k].counter;
   }
   for (std::uint32_t k : jam_members_)
-    if (k != i && k != j) predict(k);
+    if (k != i && static_cast<std::int32_t>(k) != j) predict(k);
 }
 
 }  // namespace vibrobed

@@ -11,7 +11,7 @@
 //
 // Re-recorded on purpose once: the jammed-contact treatment (engine_jam.cpp, issue 9) changed
 // walls (1 cluster, at t = 0.93 s), wide (1 cluster, at its first landing, 0.12 s) and
-// gamma0.5 (74,222 clusters before it comes to rest); main, intruders, shake and ramp take no
+// gamma0.5 (71,522 clusters before it comes to rest); main, intruders, shake and ramp take no
 // cluster and kept their hashes.
 #include <gtest/gtest.h>
 
@@ -77,8 +77,8 @@ TEST(EngineGolden, TrajectoriesAreBitIdenticalToTheRecordedBuild) {
       {"intruders", 1.5, 215017, 0x0f8bfc878228f611ull},
       {"shake", 1.0, 167247, 0xd7f710cc106c6d0eull},
       {"ramp", 1.2, 176252, 0x956453a0c0d9c6b8ull},
-      {"wide", 0.5, 1114608, 0xa3a1900897f5c9edull},
-      {"gamma0.5", 1.0, 546270, 0x5828297fcffb1daaull},
+      {"wide", 0.5, 1118897, 0x4e952b860d95322aull},
+      {"gamma0.5", 1.0, 463576, 0xdab2a9addf886f2cull},
   };
   for (const Golden& g : cases) {
     Engine e(golden_scene(g.name));

@@ -61,6 +61,42 @@ TEST(JammedContacts, ARingColumnRunsToTheEndAndStopsWithoutTheTreatment) {
   EXPECT_THROW(e_off.advance_to(0.3), CollapseError) << "off, the column ran: the test is moot";
 }
 
+// A row of 3 disks between the side walls of a 3 d0 box (a scene the property over random
+// scenes stopped, 1 of 300 with rapidcheck seed 12345, before wall collisions started
+// clusters; here rebuilt by hand): wall collisions against a disk touching behind start
+// clusters, and the run keeps the invariants through a live change to Gamma = 3.5.
+TEST(JammedContacts, ARowBetweenTwoWallsRunsToTheEnd) {
+  Scene s;
+  s.name = "wall_row";
+  s.intruders.clear();
+  s.num_granules = 60;
+  s.width_d0 = 3;
+  s.periodic_x = false;
+  s.frequency_hz = 1.93642;
+  s.gamma = 0.14;
+  s.granule_granule.e0 = s.granule_wall.e0 = 0.4;
+  s.granule_granule.mu = s.granule_wall.mu = 0.8;
+  s.ceiling_d0 = 366.471;
+  Engine e(s);
+  int wall_clusters = 0;
+  e.set_event_observer([&](const EventRecord& r) {
+    if (r.type == EventType::Wall && r.outcome.plastic) ++wall_clusters;
+  });
+  ASSERT_NO_THROW({
+    e.advance_to(0.1);
+    e.request_vibration_exact(4.16869, 3.49);
+    e.advance_to(0.3);
+  });
+  const test::Geometry g = test::check_geometry(e);
+  EXPECT_TRUE(g.finite);
+  EXPECT_LE(g.max_overlap_m, 1e-9 * s.granule_diameter_m);
+  EXPECT_LE(g.max_wall_penetration_m, 1e-9 * s.granule_diameter_m);
+  EXPECT_LE(std::abs(e.energy_balance_error_J()), 1e-9 * e.stats().energy_from_floor_J);
+  std::printf("[ jam      ] wall row: %llu clusters, %d of them started by a wall collision\n",
+              static_cast<unsigned long long>(e.stats().jam_clusters), wall_clusters);
+  EXPECT_GT(wall_clusters, 0) << "no wall collision jammed: the test lost its scene";
+}
+
 double kinetic(const DiskState& d) {
   return 0.5 * d.mass_kg * d.velocity_mps.squaredNorm() +
          0.5 * d.inertia_kgm2 * d.omega_radps * d.omega_radps;

@@ -371,7 +371,8 @@ class Engine {
   void wake_bed();
   // Jammed contacts (engine_jam.cpp).
   bool blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& dir) const;
-  void resolve_jam(std::uint32_t i, std::uint32_t j, const Vec2& n, EventRecord* rec);
+  // j < 0: disk i against the boundary with normal n (from the disk towards it).
+  void resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n, EventRecord* rec);
   template <class F>
   void for_each_touching(std::uint32_t i, F&& f) const;
   struct JamContact {
