@@ -98,6 +98,7 @@ void Engine::init_common() {
   law_iw_ =
       make_law(scene_.intruder_contacts_set ? scene_.intruder_wall : scene_.granule_wall, scene_);
   law_scratch_ = law_ig_;
+  jam_speed_mps_ = jam_speed_mps(scene_);
   // Rotation is integrated only when some contact can exert a tangential impulse.
   auto tangential = [](const ContactParams& p) { return p.mu > 0.0 || p.beta0 > -1.0; };
   rotation_ = tangential(scene_.granule_granule) || tangential(scene_.granule_wall) ||
@@ -835,6 +836,7 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   // around the jammed contacts instead: the touching cluster is resolved plastically at once
   // (engine_jam.cpp).
   if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters &&
+      jam_candidate(out.normal_speed_mps, a, b) &&
       (blocked_behind(i, j, -n) || blocked_behind(j, i, n))) {
     const double gn = out.normal_speed_mps;
     resolve_jam(i, static_cast<std::int32_t>(j), n, rec);
@@ -894,7 +896,8 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, const Vec2& bounda
   // Jammed against a disk behind it (engine_jam.cpp): a still wall or the ceiling. The floor
   // and a shaking wall keep their rules (lift_off_floor, the minimum rebound): a disk left at
   // their velocity would meet them again at once.
-  if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters) {
+  if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters &&
+      jam_candidate(out.normal_speed_mps, a, a)) {
     const bool eligible = n.y() >= 0.0 && boundary_v.x() == 0.0 && boundary_v.y() == 0.0;
     if (eligible && blocked_behind(i, i, -n)) {
       const double gn = out.normal_speed_mps;

@@ -41,8 +41,29 @@ constexpr double kTouchGapD0 = 1e-9;
 // 5.0 s of CPU with 50 sweeps, 2.1 s with 20, 0.92 s with 10, 1.3 s with 3).
 constexpr std::size_t kMaxClusterDisks = 512;
 constexpr int kMaxSweeps = 10;
+constexpr std::uint64_t kJamBurstEvents = 1000;  // events of one disk within 1 ms
 constexpr std::int32_t kFloorContact = -2;  // JamContact::b of the floor (other boundaries: -1)
 }  // namespace
+
+// Which collisions may jam: slow ones (below twice the larger of v_rebound and 1e-2 m/s: the
+// rebound's separations run around a ring at about v_rebound), and faster ones only while a
+// disk is in a burst (more than kJamBurstEvents events in its current 1 ms watchdog window:
+// TC's elastic collisions circulate around a ring at any speed, at 1e7 per second). A floor
+// impact running up a column of touching disks at a normal rate stays binary: else a cluster
+// moved on rigidly would fly on as a clump and jam again at each impact (measured: main-scene
+// seeds 94, 188, 306, 828 took clusters to the end of their 2 s; with the rule, only in their
+// first landing).
+double Engine::jam_speed_mps(const Scene& s) {
+  return 2.0 * std::max(s.v_rebound_mps, 1e-2);
+}
+
+bool Engine::jam_candidate(double normal_speed_mps, const Disk& a, const Disk& b) const {
+  if (normal_speed_mps < jam_speed_mps_) return true;
+  auto bursting = [this](const Disk& d) {
+    return now_ - d.wd_start_s <= 1e-3 && d.wd_events > kJamBurstEvents;
+  };
+  return bursting(a) || bursting(b);
+}
 
 // Calls f(k, shift_x) for every disk k that may touch disk i (its 3x3 cells, the big disks;
 // a big disk: every cell its box covers), with the periodic image shift to add to k's x.

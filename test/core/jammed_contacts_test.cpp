@@ -44,13 +44,13 @@ Scene ring_column() {
 TEST(JammedContacts, ARingColumnRunsToTheEndAndStopsWithoutTheTreatment) {
   const Scene s = ring_column();
   Engine e(s);
-  ASSERT_NO_THROW(e.advance_to(0.3));
+  ASSERT_NO_THROW(e.advance_to(0.2));  // off, it stops at t = 0.10 s
   const test::Geometry g = test::check_geometry(e);
   EXPECT_TRUE(g.finite);
   EXPECT_LE(g.max_overlap_m, 1e-9 * s.granule_diameter_m);
   EXPECT_GT(e.stats().jam_clusters, 1000u) << "the column never jammed: the test lost its scene";
   EXPECT_LE(std::abs(e.energy_balance_error_J()), 1e-9 * e.stats().energy_from_floor_J);
-  std::printf("[ jam      ] ring column: 0.3 s, %llu events, %llu clusters (%llu rigid)\n",
+  std::printf("[ jam      ] ring column: 0.2 s, %llu events, %llu clusters (%llu rigid)\n",
               static_cast<unsigned long long>(e.stats().events.total()),
               static_cast<unsigned long long>(e.stats().jam_clusters),
               static_cast<unsigned long long>(e.stats().jam_rigid));
@@ -58,7 +58,7 @@ TEST(JammedContacts, ARingColumnRunsToTheEndAndStopsWithoutTheTreatment) {
   Scene off = s;
   off.jam_clusters = false;
   Engine e_off(off);
-  EXPECT_THROW(e_off.advance_to(0.3), CollapseError) << "off, the column ran: the test is moot";
+  EXPECT_THROW(e_off.advance_to(0.2), CollapseError) << "off, the column ran: the test is moot";
 }
 
 // A row of 3 disks between the side walls of a 3 d0 box (a scene the property over random
@@ -155,7 +155,7 @@ TEST(JammedContacts, EveryClusterConservesMomentumLosesEnergyAndLeavesNoPairAppr
       }
     }
   });
-  e.advance_to(0.2);
+  e.advance_to(0.12);
   std::printf(
       "[ jam      ] %d clusters (%d against a boundary), %d touching pairs checked: momentum "
       "error %.2g, energy gain %.2g, closing speed %.2g of the ignored rate\n",

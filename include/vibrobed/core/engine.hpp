@@ -370,6 +370,8 @@ class Engine {
   void freeze_bed();
   void wake_bed();
   // Jammed contacts (engine_jam.cpp).
+  static double jam_speed_mps(const Scene& s);
+  bool jam_candidate(double normal_speed_mps, const Disk& a, const Disk& b) const;
   bool blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& dir) const;
   // j < 0: disk i against the boundary with normal n (from the disk towards it).
   void resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n, EventRecord* rec);
@@ -382,6 +384,7 @@ class Engine {
     Vec2 vb;
     double sigma;
   };
+  double jam_speed_mps_ = 0.0;  // jam_speed_mps(scene_)
   std::vector<std::int32_t> jam_slot_;
   std::vector<std::uint32_t> jam_members_;
   std::vector<Vec2> jam_v_, jam_v_before_;
