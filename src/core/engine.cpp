@@ -831,24 +831,18 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   const bool tc = scene_.collapse == CollapseModel::TC &&
                   (now_ - a.last_collision < scene_.tc_s || now_ - b.last_collision < scene_.tc_s);
   const ContactLaw& law = pair_law(a, b);
-  CollisionOutcome out = resolve_collision(ba, bb, n, law, tc);
+  const CollisionOutcome out = resolve_collision(ba, bb, n, law, tc);
   // A collapse rule that would send a disk straight into a contact behind it feeds a cascade
   // around the jammed contacts instead: the touching cluster is resolved plastically at once
   // (engine_jam.cpp).
   if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters &&
       jam_candidate(out.normal_speed_mps, a, b) &&
       (blocked_behind(i, j, -n) || blocked_behind(j, i, n))) {
-    const double gn = out.normal_speed_mps;
     resolve_jam(i, static_cast<std::int32_t>(j), n, rec);
     if (rec) {
       rec->gap_m = dr.norm() - sigma;
       rec->normal = n;
-      rec->law = law;
-      rec->outcome = CollisionOutcome{};
-      rec->outcome.approaching = true;
-      rec->outcome.plastic = true;
-      rec->outcome.normal_speed_mps = gn;
-      rec->outcome.e = 0.0;
+      record_jam(*rec, law, out.normal_speed_mps);
     }
     ++a.counter;
     ++b.counter;
@@ -900,16 +894,8 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, const Vec2& bounda
       jam_candidate(out.normal_speed_mps, a, a)) {
     const bool eligible = n.y() >= 0.0 && boundary_v.x() == 0.0 && boundary_v.y() == 0.0;
     if (eligible && blocked_behind(i, i, -n)) {
-      const double gn = out.normal_speed_mps;
       resolve_jam(i, -1, n, rec);
-      if (rec) {
-        rec->law = law;
-        rec->outcome = CollisionOutcome{};
-        rec->outcome.approaching = true;
-        rec->outcome.plastic = true;
-        rec->outcome.normal_speed_mps = gn;
-        rec->outcome.e = 0.0;
-      }
+      if (rec) record_jam(*rec, law, out.normal_speed_mps);
       ++a.counter;
       return;
     }

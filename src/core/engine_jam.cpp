@@ -102,6 +102,15 @@ void Engine::for_each_touching(std::uint32_t i, F&& f) const {
   for (int dc = -1; dc <= 1; ++dc) cell_column(col + dc, row - 1, row + 1);
 }
 
+void Engine::record_jam(EventRecord& rec, const ContactLaw& law, double normal_speed_mps) {
+  rec.law = law;
+  rec.outcome = CollisionOutcome{};
+  rec.outcome.approaching = true;
+  rec.outcome.plastic = true;
+  rec.outcome.normal_speed_mps = normal_speed_mps;
+  rec.outcome.e = 0.0;
+}
+
 bool Engine::blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& dir) const {
   const Disk& d = disks_[i];
   const Vec2 r = position_at(d, now_);

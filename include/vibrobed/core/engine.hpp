@@ -375,6 +375,7 @@ class Engine {
   bool blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& dir) const;
   // j < 0: disk i against the boundary with normal n (from the disk towards it).
   void resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n, EventRecord* rec);
+  static void record_jam(EventRecord& rec, const ContactLaw& law, double normal_speed_mps);
   template <class F>
   void for_each_touching(std::uint32_t i, F&& f) const;
   struct JamContact {
