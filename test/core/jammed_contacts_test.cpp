@@ -24,21 +24,27 @@
 namespace vibrobed {
 namespace {
 
+// A bed of n granules in a box of w d0, with one e0 and mu for every contact.
+Scene box(const char* name, int n, double w_d0, bool periodic, double f_hz, double gamma, double e0,
+          double mu, double ceiling_d0) {
+  Scene s;
+  s.name = name;
+  s.intruders.clear();
+  s.num_granules = n;
+  s.width_d0 = w_d0;
+  s.periodic_x = periodic;
+  s.frequency_hz = f_hz;
+  s.gamma = gamma;
+  s.granule_granule.e0 = s.granule_wall.e0 = e0;
+  s.granule_granule.mu = s.granule_wall.mu = mu;
+  s.ceiling_d0 = ceiling_d0;
+  return s;
+}
+
 // The property test's first stop before the treatment (docs/engine.md, "Jammed contacts"):
 // friction holds a square stacking, and every row is a ring of 4 disks with gaps of 1e-19 m.
 Scene ring_column() {
-  Scene s;
-  s.name = "ring_column";
-  s.intruders.clear();
-  s.num_granules = 175;
-  s.width_d0 = 4;
-  s.periodic_x = true;
-  s.frequency_hz = 131;
-  s.gamma = 5.5;
-  s.granule_granule.e0 = s.granule_wall.e0 = 0.14;
-  s.granule_granule.mu = s.granule_wall.mu = 1.4;
-  s.ceiling_d0 = 400;
-  return s;
+  return box("ring_column", 175, 4, true, 131, 5.5, 0.14, 1.4, 400);
 }
 
 TEST(JammedContacts, ARingColumnRunsToTheEndAndStopsWithoutTheTreatment) {
@@ -66,17 +72,7 @@ TEST(JammedContacts, ARingColumnRunsToTheEndAndStopsWithoutTheTreatment) {
 // clusters; here rebuilt by hand): wall collisions against a disk touching behind start
 // clusters, and the run keeps the invariants through a live change to Gamma = 3.5.
 TEST(JammedContacts, ARowBetweenTwoWallsRunsToTheEnd) {
-  Scene s;
-  s.name = "wall_row";
-  s.intruders.clear();
-  s.num_granules = 60;
-  s.width_d0 = 3;
-  s.periodic_x = false;
-  s.frequency_hz = 1.93642;
-  s.gamma = 0.14;
-  s.granule_granule.e0 = s.granule_wall.e0 = 0.4;
-  s.granule_granule.mu = s.granule_wall.mu = 0.8;
-  s.ceiling_d0 = 366.471;
+  const Scene s = box("wall_row", 60, 3, false, 1.93642, 0.14, 0.4, 0.8, 366.471);
   Engine e(s);
   int wall_clusters = 0;
   e.set_event_observer([&](const EventRecord& r) {
