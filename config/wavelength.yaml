@@ -161,12 +161,14 @@ collapse:
   # carries them and moves no observable beyond its error (docs/engine.md lists the scenes
   # it does not carry; docs/tradeoff.md). Default: 1e-2. Allowed: [0, 1] (0: off).
   v_rebound_mps: 1e-2
-  # Jammed contacts: when a collapse rule (TC or the minimum rebound) acts on a collision in
-  # which a disk touches another disk or a wall on the side it would rebound towards (a ring
-  # of disks filling a periodic box, a pile pressed by the floor), the touching disks the
-  # impulse reaches are resolved at once as one plastic, frictionless cluster instead of
-  # sending the rebound around the solid. Only such collisions change; the main scene takes
-  # clusters in about 1 seed in 5, at its first landing. Default: true. Allowed: true, false.
+  # Jammed contacts: when a collapse rule (TC or the minimum rebound) acts on a slow
+  # collision (below 2 max(v_rebound, 1e-2 m/s), or any speed in a burst of > 1000 events of
+  # a disk within 1 ms) in which a disk touches another disk or a wall on the side it would
+  # rebound towards (a ring of disks filling a periodic box, a pile pressed by the floor), the
+  # touching disks the impulse reaches are resolved at once as one plastic, frictionless
+  # cluster instead of sending the rebound around the solid. Only such collisions change; the
+  # main scene takes clusters in about 1 seed in 8, at its first landing, and no observable
+  # moves beyond its error (docs/tradeoff.md). Default: true. Allowed: true, false.
   jam_clusters: true
   # Rest state [m/s]: while the floor accelerates at most at g (Gamma <= 1, no horizontal
   # shaking), a bed whose every disk is slower than this relative to the floor (now and as it

@@ -37,8 +37,9 @@ namespace {
 // positions (1e-19 m for d0 = 1.5 mm); a gap this small elsewhere has probability ~0.
 constexpr double kTouchGapD0 = 1e-9;
 // A cluster stops growing at this many disks. After this many sweeps without convergence it
-// is moved on rigidly: fewer sweeps cost less and jam less afterwards (main scene seed 94, 2 s:
-// 5.0 s of CPU with 50 sweeps, 2.1 s with 20, 0.92 s with 10, 1.3 s with 3).
+// is moved on rigidly: fewer sweeps cost less and jam less afterwards (main scene seed 94, 2 s,
+// before the speed rule below: 5.0 s of CPU with 50 sweeps, 2.1 s with 20, 0.92 s with 10,
+// 1.3 s with 3).
 constexpr std::size_t kMaxClusterDisks = 512;
 constexpr int kMaxSweeps = 10;
 constexpr std::uint64_t kJamBurstEvents = 1000;  // events of one disk within 1 ms

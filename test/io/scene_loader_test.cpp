@@ -363,6 +363,7 @@ const BadCase kBadCases[] = {
     {"container: {periodic_x: maybe}", "container.periodic_x", {"expected true or false"}},
     {"container: {periodic_x: \"true\"}", "container.periodic_x", {"the string"}},
     {"collapse: {model: foo}", "collapse.model", {"expected vcrit or tc, got \"foo\""}},
+    {"collapse: {jam_clusters: 1}", "collapse.jam_clusters", {"expected true or false"}},
     {"contact: {restitution: linear}",
      "contact.restitution",
      {"expected velocity_dependent or constant"}},
@@ -673,7 +674,7 @@ TEST(SceneOverride, ApplyOverridesValidatesAtTheEnd) {
 
 TEST(SceneKeys, SchemaKeys) {
   const std::vector<std::string> keys = scene_keys();
-  EXPECT_EQ(keys.size(), 41u);
+  EXPECT_EQ(keys.size(), 42u);  // 41 + collapse.jam_clusters (issue 9)
   EXPECT_EQ(keys.front(), "name");
   EXPECT_EQ(keys.back(), "output.bed_state_rate_hz");
 }
