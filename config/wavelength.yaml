@@ -109,7 +109,7 @@ initial:
 
 contact:
   # Collision parameters (paper Table I). For each kind of contact:
-  #   mu:    Coulomb friction coefficient [-]. Allowed: [0, 2].
+  #   mu:    Coulomb friction coefficient [-]. Allowed: [0, 10].
   #   beta0: maximum tangential restitution [-]. Allowed: [-1, 1].
   #   e0:    slope of the normal restitution, Eq. 5: e(v) = 1 - e0 (v/v0)^0.2, clamped to
   #          [0, 1] [-]. Allowed: [0, 1] (both restitution models).
@@ -154,6 +154,13 @@ collapse:
   # t_c: TC model contact duration [s]. Default: 3e-6 (where the observables are the
   # paper's rule's, docs/tradeoff.md). Allowed: > 0 with model tc, >= 0 (unused) with vcrit.
   tc_s: 3e-6
+  # TC collisions are also smooth: a collision within tc_s of a disk's previous one takes no
+  # tangential impulse, so it dissipates nothing (Luding and McNamara: no dissipation within
+  # the contact duration). Without it a disk wedged in a floor-wall corner trades spin and
+  # motion between the two at 1e9 collisions per second, and mu above 2 is not carried
+  # (docs/engine.md, "Frictional corners"). Only collisions that repeat within tc_s change.
+  # Default: true. Allowed: true, false.
+  tc_smooth: true
   # Minimum normal rebound speed [m/s]: a collision whose rebound would be slower separates
   # at this speed (e_eff = max(e, v_rebound / v_impact); energy is added only below it). A bed
   # pressed into a crystal on the floor (Gamma around 2, or 5), resting on it (Gamma <= 1)

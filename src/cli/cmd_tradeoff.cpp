@@ -55,7 +55,8 @@ void register_tradeoff(CLI::App& app) {
       ->check(CLI::Range(1.0, 1e6));
   cmd->add_option("--knobs", opt->knobs,
                   "Comma-separated sweeps: presets, vcrit_tc, vcrit_tc_plain, vcrit_only, tc_s, "
-                  "floor_tol, watchdog, v_rebound, jam (collapse.jam_clusters off)")
+                  "floor_tol, watchdog, v_rebound, jam (collapse.jam_clusters off), tc_smooth "
+                  "(collapse.tc_smooth off)")
       ->capture_default_str();
   cmd->add_option("--jobs", opt->jobs, "Parallel runs (0: all cores)")
       ->capture_default_str()

@@ -33,7 +33,7 @@ double kinetic(const CollisionBody& b) {
 }  // namespace
 
 CollisionOutcome resolve_collision(CollisionBody& a, CollisionBody& b, const Vec2& n,
-                                   const ContactLaw& law, bool force_elastic) {
+                                   const ContactLaw& law, bool force_elastic, bool smooth) {
   CollisionOutcome out;
   const Vec2 t(-n.y(), n.x());  // z x n
   const Vec2 g = (a.velocity_mps - b.velocity_mps) +
@@ -65,8 +65,10 @@ CollisionOutcome resolve_collision(CollisionBody& a, CollisionBody& b, const Vec
   const double pn = -(1.0 + e) * gn / inv_mn;  // on a, along n
   double pt = 0.0;
   // Tangential impulse only where friction or a tangential restitution acts: a frictionless
-  // scene (mu = 0, beta0 = -1) never spins a disk.
-  if (gt != 0.0 && (law.mu > 0.0 || law.beta0 > -1.0)) {
+  // scene (mu = 0, beta0 = -1) never spins a disk. A smooth collision has none either.
+  const bool tangential = gt != 0.0 && (law.mu > 0.0 || law.beta0 > -1.0);
+  out.smooth = smooth && tangential;
+  if (tangential && !smooth) {
     const double inv_mt =
         inv_mn + a.radius_m * a.radius_m * a.inv_inertia + b.radius_m * b.radius_m * b.inv_inertia;
     // Coulomb bound |P_t| <= mu |P_n| expressed as a tangential restitution.
@@ -75,7 +77,7 @@ CollisionOutcome resolve_collision(CollisionBody& a, CollisionBody& b, const Vec
     out.sliding = beta_coulomb < law.beta0;
     pt = -(1.0 + out.beta) * gt / inv_mt;
   } else {
-    out.beta = law.beta0;
+    out.beta = out.smooth ? -1.0 : law.beta0;
   }
   out.impulse_n = pn;
   out.impulse_t = pt;

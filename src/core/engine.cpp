@@ -831,7 +831,7 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   const bool tc = scene_.collapse == CollapseModel::TC &&
                   (now_ - a.last_collision < scene_.tc_s || now_ - b.last_collision < scene_.tc_s);
   const ContactLaw& law = pair_law(a, b);
-  const CollisionOutcome out = resolve_collision(ba, bb, n, law, tc);
+  const CollisionOutcome out = resolve_collision(ba, bb, n, law, tc, tc && scene_.tc_smooth);
   // A collapse rule that would send a disk straight into a contact behind it feeds a cascade
   // around the jammed contacts instead: the touching cluster is resolved plastically at once
   // (engine_jam.cpp).
@@ -866,6 +866,7 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
     if (out.clamped) ++stats_.restitution_clamps;
     if (out.below_v_crit) ++stats_.vcrit_activations;
     if (out.forced_elastic) ++stats_.tc_activations;
+    if (out.smooth) ++stats_.tc_smooth;
     if (out.min_rebound) ++stats_.min_rebounds;
     if (out.sliding) ++stats_.sliding_collisions;
     a.last_collision = b.last_collision = now_;
@@ -881,7 +882,7 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, const Vec2& bounda
   CollisionBody ba{a.v, a.omega, a.radius, a.inv_mass, a.inv_inertia};
   CollisionBody wall{boundary_v, 0.0, 0.0, 0.0, 0.0};
   const bool tc = scene_.collapse == CollapseModel::TC && now_ - a.last_collision < scene_.tc_s;
-  const CollisionOutcome out = resolve_collision(ba, wall, n, law, tc);
+  const CollisionOutcome out = resolve_collision(ba, wall, n, law, tc, tc && scene_.tc_smooth);
   if (rec) {
     rec->normal = n;
     rec->boundary_vy_mps = boundary_v.y();
@@ -924,6 +925,7 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, const Vec2& bounda
     if (out.clamped) ++stats_.restitution_clamps;
     if (out.below_v_crit) ++stats_.vcrit_activations;
     if (out.forced_elastic) ++stats_.tc_activations;
+    if (out.smooth) ++stats_.tc_smooth;
     if (out.min_rebound) ++stats_.min_rebounds;
     if (out.sliding) ++stats_.sliding_collisions;
     a.last_collision = now_;

@@ -147,14 +147,16 @@ void Engine::resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n_ij, Even
   const double vxc = walls_move_ ? shake_.vy(now_) : 0.0;
   // A floor that accelerates upward faster than g pushes the cluster: a member touching it
   // must leave it at v_lift at least, as lift_off_floor makes a single disk do (else the floor
-  // catches it again at once). A floor that does not push is left out: its own events and
-  // collapse rules handle the disks that reach it.
+  // catches it again at once). A floor that does not push is a boundary too, left at its own
+  // velocity: the gap then opens by itself. Left out, it let a cluster push a member back
+  // into it, the member's floor rebound push it back into the cluster, and so on (measured: a
+  // row of 6 disks filling a periodic box, riding a floor at 8 g downward, 2e4 events per ms).
   const double push = -g_ - floor_.ay(now_);
   const bool floor_pushes = push < 0.0;
   const double v_lift =
       scene_.collapse == CollapseModel::TC ? 0.5 * -push * scene_.tc_s : scene_.v_crit_mps;
   const double floor_y = floor_.y(now_);
-  const Vec2 floor_target(0.0, floor_.vy(now_) + v_lift);
+  const Vec2 floor_target(0.0, floor_.vy(now_) + (floor_pushes ? v_lift : 0.0));
   // A new member: advanced to now, and its touching contacts with non-members listed (those
   // with members were listed when the member joined).
   auto join = [&](std::uint32_t k) {
@@ -166,7 +168,7 @@ void Engine::resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n_ij, Even
     jam_v_before_.push_back(d.v);
     if (ceiling_ - d.r.y() - d.radius < touch)
       jam_contacts_.push_back({k, -1, Vec2(0.0, 1.0), Vec2::Zero(), 0.0});
-    if (floor_pushes && d.r.y() - d.radius - floor_y < touch)
+    if (d.r.y() - d.radius - floor_y < touch)
       jam_contacts_.push_back({k, kFloorContact, Vec2(0.0, -1.0), floor_target, 0.0});
     if (!scene_.periodic_x) {
       if (d.r.x() - d.radius - xc < touch)

@@ -224,8 +224,9 @@ std::string to_text(const RunSummary& s) {
   out += fmt::format("repairs            overlap {}, below floor {}, floor lifts {}\n",
                      s.stats.overlap_repairs, s.stats.below_floor_repairs, s.stats.floor_lifts);
   out += fmt::format(
-      "collapse rule      v_crit {}, TC {}, minimum rebound {}; restitution clamps {}\n",
-      s.stats.vcrit_activations, s.stats.tc_activations, s.stats.min_rebounds,
+      "collapse rule      v_crit {}, TC {} (smooth {}), minimum rebound {}; restitution clamps "
+      "{}\n",
+      s.stats.vcrit_activations, s.stats.tc_activations, s.stats.tc_smooth, s.stats.min_rebounds,
       s.stats.restitution_clamps);
   out += fmt::format("watchdog gauge     at most {} events of one disk within 1 ms\n",
                      s.stats.max_disk_events_per_ms);
@@ -308,8 +309,9 @@ std::string to_json(const RunSummary& s) {
       "\"events_per_wall_second\": {}, \"events_per_sim_second\": {{\"pair\": {}, \"floor\": {}, "
       "\"ceiling\": {}, \"wall\": {}, \"cell_crossing\": {}, \"other\": {}}}, \"stale\": {}, "
       "\"repairs\": {{\"overlap\": {}, \"below_floor\": {}, \"floor_lifts\": {}}}, "
-      "\"collapse\": {{\"vcrit\": {}, \"tc\": {}, \"min_rebound\": {}, \"restitution_clamps\": "
-      "{}}}, \"jam\": {{\"clusters\": {}, \"members\": {}, \"rigid\": {}}}, "
+      "\"collapse\": {{\"vcrit\": {}, \"tc\": {}, \"tc_smooth\": {}, \"min_rebound\": {}, "
+      "\"restitution_clamps\": {}}}, \"jam\": {{\"clusters\": {}, \"members\": {}, \"rigid\": "
+      "{}}}, "
       "\"rest\": {{\"freezes\": {}, \"wakes\": {}}}, "
       "\"max_disk_events_per_ms\": {}, "
       "\"kinetic_energy_J\": {}, \"energy_balance_error_J\": {}, \"intruders\": {}, "
@@ -318,10 +320,11 @@ std::string to_json(const RunSummary& s) {
       s.real_time_factor(), e.total(), s.events_per_wall_second(), per_s(e.pair, t),
       per_s(e.floor, t), per_s(e.ceiling, t), per_s(e.wall, t), per_s(e.cell_crossing, t),
       per_s(e.other, t), e.stale, s.stats.overlap_repairs, s.stats.below_floor_repairs,
-      s.stats.floor_lifts, s.stats.vcrit_activations, s.stats.tc_activations, s.stats.min_rebounds,
-      s.stats.restitution_clamps, s.stats.jam_clusters, s.stats.jam_members, s.stats.jam_rigid,
-      s.stats.rest_freezes, s.stats.rest_wakes, s.stats.max_disk_events_per_ms, s.kinetic_energy_J,
-      s.energy_balance_error_J, json_intruders(s.intruders), json_vibration(s.vibration));
+      s.stats.floor_lifts, s.stats.vcrit_activations, s.stats.tc_activations, s.stats.tc_smooth,
+      s.stats.min_rebounds, s.stats.restitution_clamps, s.stats.jam_clusters, s.stats.jam_members,
+      s.stats.jam_rigid, s.stats.rest_freezes, s.stats.rest_wakes, s.stats.max_disk_events_per_ms,
+      s.kinetic_energy_J, s.energy_balance_error_J, json_intruders(s.intruders),
+      json_vibration(s.vibration));
 }
 
 }  // namespace vibrobed::experiment

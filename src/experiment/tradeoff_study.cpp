@@ -66,21 +66,25 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // --- settings ---------------------------------------------------------------------------
 
 // The swept knobs are exactly a preset's (one struct, io/presets.hpp).
-// Plus collapse.jam_clusters, which no preset sets (the "jam" sweep turns it off).
+// Plus collapse.jam_clusters and collapse.tc_smooth, which no preset sets (the "jam" and
+// "tc_smooth" sweeps turn them off).
 struct Knobs : PresetValues {
   Knobs() = default;
   explicit Knobs(const PresetValues& v) : PresetValues(v) {}
   bool jam_clusters = true;
+  bool tc_smooth = true;
   bool same(const Knobs& o) const {
     return collapse == o.collapse && v_crit_mps == o.v_crit_mps &&
            (collapse == CollapseModel::VCrit || tc_s == o.tc_s) &&
            floor_tolerance_m == o.floor_tolerance_m &&
            max_events_per_disk_per_ms == o.max_events_per_disk_per_ms &&
-           v_rebound_mps == o.v_rebound_mps && jam_clusters == o.jam_clusters;
+           v_rebound_mps == o.v_rebound_mps && jam_clusters == o.jam_clusters &&
+           tc_smooth == o.tc_smooth;
   }
   void apply(Scene& s) const {
     apply_accuracy_knobs(s, *this);
     s.jam_clusters = jam_clusters;
+    s.tc_smooth = tc_smooth;
   }
 };
 
@@ -91,6 +95,7 @@ std::string model_name(CollapseModel m) {
 Knobs knobs_of(const Scene& s) {
   Knobs k(accuracy_knobs(s));
   k.jam_clusters = s.jam_clusters;
+  k.tc_smooth = s.tc_smooth;
   return k;
 }
 
@@ -165,6 +170,10 @@ std::vector<Setting> make_settings(const Knobs& ref, const std::string& knob_lis
       Knobs k = ref;
       k.jam_clusters = !ref.jam_clusters;
       add("jam_clusters", k.jam_clusters ? "true" : "false", k);
+    } else if (item == "tc_smooth") {
+      Knobs k = ref;
+      k.tc_smooth = !ref.tc_smooth;
+      add("tc_smooth", k.tc_smooth ? "true" : "false", k);
     } else if (item == "presets") {
       for (const std::string& name : preset_names()) {
         Scene scene;
@@ -174,7 +183,7 @@ std::vector<Setting> make_settings(const Knobs& ref, const std::string& knob_lis
     } else if (!item.empty()) {
       throw std::invalid_argument(fmt::format(
           "--knobs: unknown knob '{}' (allowed: presets, vcrit_tc, vcrit_tc_plain, vcrit_only, "
-          "tc_s, floor_tol, watchdog, v_rebound, jam)",
+          "tc_s, floor_tol, watchdog, v_rebound, jam, tc_smooth)",
           item));
     }
   }

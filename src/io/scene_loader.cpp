@@ -27,11 +27,16 @@
 #include <type_traits>
 #include <variant>
 
+#include "vibrobed/core/limits.hpp"
+
 namespace vibrobed {
 namespace {
 
 /// Scene files are small; anything bigger is not a scene (and could exhaust the parser).
 constexpr std::size_t kMaxSceneBytes = std::size_t{1} << 20;
+
+/// What the friction keys allow: the engine's carried range (vibrobed/core/limits.hpp).
+const std::string kMuAllowed = "a finite number " + limits::kMu.text();
 
 // ---------------------------------------------------------------------------------------
 // The schema
@@ -92,8 +97,7 @@ std::vector<Field> make_fields() {
   };
   const auto contact = [&f](const std::string& map, Ref<double> mu, Ref<double> beta0,
                             Ref<double> e0) {
-    f.push_back(
-        {"contact." + map + ".mu", mu, "a finite number in [0, 2]", "Coulomb friction [-]"});
+    f.push_back({"contact." + map + ".mu", mu, kMuAllowed, "Coulomb friction [-]"});
     f.push_back({"contact." + map + ".beta0", beta0, "a finite number in [-1, 1]",
                  "maximum tangential restitution [-]"});
     f.push_back({"contact." + map + ".e0", e0, "a finite number in [0, 1]",
@@ -120,6 +124,8 @@ std::vector<Field> make_fields() {
        "e = 1 below this normal impact speed [m/s]"},
       {"collapse.tc_s", VIBROBED_FIELD(double, tc_s), "a finite number >= 0, > 0 with model tc",
        "TC model contact duration [s]"},
+      {"collapse.tc_smooth", VIBROBED_FIELD(bool, tc_smooth), "true or false",
+       "TC collisions are also frictionless (no tangential impulse)"},
       {"collapse.v_rebound_mps", VIBROBED_FIELD(double, v_rebound_mps), "a finite number in [0, 1]",
        "minimum normal rebound speed, 0: off [m/s]"},
       {"collapse.jam_clusters", VIBROBED_FIELD(bool, jam_clusters), "true or false",
@@ -240,13 +246,13 @@ const std::vector<ItemField<IntruderSpec>>& intruder_fields() {
       {"inertia_factor", "a finite number in (0, 1]",
        "q in its I = q m a^2, default granule.inertia_factor [-]",
        VIBROBED_ITEM_OPTIONAL(IntruderSpec, inertia_factor)},
-      {"contact.granule.mu", "a finite number in [0, 2]", "own intruder-granule friction [-]",
+      {"contact.granule.mu", kMuAllowed, "own intruder-granule friction [-]",
        VIBROBED_ITEM_CONTACT(IntruderSpec, granule_contact, mu)},
       {"contact.granule.beta0", "a finite number in [-1, 1]", "own tangential restitution cap [-]",
        VIBROBED_ITEM_CONTACT(IntruderSpec, granule_contact, beta0)},
       {"contact.granule.e0", "a finite number in [0, 1]", "own restitution slope [-]",
        VIBROBED_ITEM_CONTACT(IntruderSpec, granule_contact, e0)},
-      {"contact.wall.mu", "a finite number in [0, 2]", "own intruder-wall friction [-]",
+      {"contact.wall.mu", kMuAllowed, "own intruder-wall friction [-]",
        VIBROBED_ITEM_CONTACT(IntruderSpec, wall_contact, mu)},
       {"contact.wall.beta0", "a finite number in [-1, 1]", "own tangential restitution cap [-]",
        VIBROBED_ITEM_CONTACT(IntruderSpec, wall_contact, beta0)},

@@ -166,12 +166,13 @@ Vec2 contact_velocity(const CollisionBody& a, const CollisionBody& b, const Vec2
 ::testing::AssertionResult collide_and_check(Body a, Body b, const Vec2& n, const ContactLaw& law,
                                              bool force_elastic,
                                              CollisionOutcome* out_ptr = nullptr,
-                                             Body* a_after = nullptr, Body* b_after = nullptr) {
+                                             Body* a_after = nullptr, Body* b_after = nullptr,
+                                             bool smooth = false) {
   std::ostringstream err;
   const Vec2 t(-n.y(), n.x());
   b.r = a.r + (a.b.radius_m + b.b.radius_m) * n;
   const Body a0 = a, b0 = b;
-  const CollisionOutcome out = resolve_collision(a.b, b.b, n, law, force_elastic);
+  const CollisionOutcome out = resolve_collision(a.b, b.b, n, law, force_elastic, smooth);
   if (out_ptr) *out_ptr = out;
   if (a_after) *a_after = a;
   if (b_after) *b_after = b;
@@ -230,13 +231,15 @@ Vec2 contact_velocity(const CollisionBody& a, const CollisionBody& b, const Vec2
   if (!(pn <= 0.0)) err << "P_n = " << pn << " > 0; ";
   if (!(std::abs(pt) <= law.mu * std::abs(pn) + 1e-12 * pscale))
     err << "|P_t| = " << std::abs(pt) << " > mu |P_n| = " << law.mu * std::abs(pn) << "; ";
-  const bool tangential = (law.mu > 0.0 || law.beta0 > -1.0) && gt0 != 0.0;
+  const bool frictional = (law.mu > 0.0 || law.beta0 > -1.0) && gt0 != 0.0;
+  const bool tangential = frictional && !smooth;  // a smooth collision: no tangential impulse
+  if (out.smooth != (frictional && smooth)) err << "smooth flag wrong; ";
   if (tangential) {
     if (out.sliding) {
       if (!(std::abs(std::abs(pt) - law.mu * std::abs(pn)) <= 1e-12 * pscale))
         err << "sliding but |P_t| = " << std::abs(pt) << " != mu |P_n| = " << law.mu * std::abs(pn)
             << "; ";
-    } else if (beta != law.beta0) {
+    } else if (beta != law.beta0) {  // (the smooth case is below: beta = -1, P_t = 0)
       err << "sticking but beta = " << beta << " != beta0 = " << law.beta0 << "; ";
     }
   } else if (pt != 0.0 || a.b.omega_radps != a0.b.omega_radps ||
@@ -518,6 +521,33 @@ TEST(ResolveCollision, ForcedElasticAndFrictionless) {
   EXPECT_NEAR(out.energy_change_J, 0.0, 1e-20);
 }
 
+// The TC model's collision within t_c (collapse.tc_smooth): elastic and smooth, so it
+// dissipates nothing: no tangential impulse, spins unchanged, kinetic energy conserved.
+TEST(ResolveCollision, SmoothTcCollisionTakesNoTangentialImpulse) {
+  const ContactLaw law = granule_law();  // mu = 0.2, beta0 = 0: friction would act
+  for (const bool boundary : {false, true}) {
+    Body a = disk(kA0, kM0, 0.5, Vec2(0.3, -0.4), 250.0);
+    Body b = boundary ? wall(Vec2(0.0, 0.5)) : disk(kA0, 2 * kM0, 0.5, Vec2(-0.2, 0.1), -80.0);
+    const Vec2 n = boundary ? Vec2(0, -1) : Vec2(0.6, -0.8);
+    CollisionOutcome rough, smooth;
+    Body a1, b1;
+    EXPECT_TRUE(collide_and_check(a, b, n, law, true, &rough));
+    EXPECT_NE(rough.impulse_t, 0.0) << "the rough collision must use friction: test lost";
+    EXPECT_TRUE(collide_and_check(a, b, n, law, true, &smooth, &a1, &b1, true));
+    EXPECT_TRUE(smooth.smooth);
+    EXPECT_EQ(smooth.e, 1.0);
+    EXPECT_EQ(smooth.beta, -1.0);
+    EXPECT_EQ(smooth.impulse_t, 0.0);
+    EXPECT_EQ(a1.b.omega_radps, 250.0);
+    if (!boundary) EXPECT_EQ(b1.b.omega_radps, -80.0);
+    // No dissipation in b's frame (collide_and_check checks dK against e and beta too).
+    const Vec2 frame = boundary ? b.b.velocity_mps : Vec2::Zero();
+    const double k0 = kinetic(a.b, frame) + kinetic(b.b, frame);
+    const double k1 = kinetic(a1.b, frame) + kinetic(b1.b, frame);
+    EXPECT_NEAR(k1, k0, 1e-12 * k0);
+  }
+}
+
 TEST(ResolveCollision, NonApproachingContactChangesNothing) {
   const ContactLaw law = granule_law();
   // Receding, and exactly tangential (g_n = 0) with a large tangential velocity.
@@ -579,7 +609,9 @@ TEST(ResolveCollision, RandomCollisionsObeyEveryInvariant) {
           -contact_velocity(a.b, b.b, n).dot(Vec2(-n.y(), n.x())) * Vec2(-n.y(), n.x());
     const bool force = rng.chance(0.1);
     CollisionOutcome out;
-    const ::testing::AssertionResult ok = collide_and_check(a, b, n, law, force, &out);
+    const bool smooth = force && k % 2 == 0;  // TC's smooth collisions (no extra draw)
+    const ::testing::AssertionResult ok =
+        collide_and_check(a, b, n, law, force, &out, nullptr, nullptr, smooth);
     if (!ok) {
       ++failures;
       ADD_FAILURE() << "collision " << k << (is_wall ? " (wall)" : "") << ": " << ok.message();

@@ -121,7 +121,7 @@ TEST(NeverStopsGrid, ExtremesRunToTheEndWithTheDefaults) {
        },
        0.5},
       {"mu = 0", [](Scene& s) { s.granule_granule.mu = s.granule_wall.mu = 0.0; }, 0.5},
-      {"mu = 2 (the carried maximum)",
+      {"mu = 10 (the carried maximum)",
        [](Scene& s) { s.granule_granule.mu = s.granule_wall.mu = limits::kMu.hi; }, 0.5},
       // Through the instant the old default stopped (t = 0.118 s); beyond, this 50-layer bed
       // rests and costs minutes per simulated second (docs/engine.md).
@@ -181,6 +181,7 @@ struct RandomCase {
   int n = 50, width_d0 = 20, periodic = 1, f_log_milli = 1000, gamma_centi = 360, e0_centi = 40,
       mu_deci = 2, constant = 0, live_f_log_milli = 1000, live_gamma_centi = 360, intruder = 0,
       d_deci = 30, m_log_deci = 0;
+  bool tc_smooth = true;  // collapse.tc_smooth
 
   static double freq(int log_milli) { return std::pow(10.0, log_milli / 1000.0); }  // 1..500
   Scene scene() const {
@@ -193,6 +194,7 @@ struct RandomCase {
     s.restitution = constant ? RestitutionModel::Constant : RestitutionModel::VelocityDependent;
     s.granule_granule.e0 = s.granule_wall.e0 = e0_centi / 100.0;
     s.granule_granule.mu = s.granule_wall.mu = mu_deci / 10.0;
+    s.tc_smooth = tc_smooth;
     // A ceiling above both the start and the live vibration's floor, with room to fly.
     const double g = s.gravity_mps2, d0 = s.granule_diameter_m;
     auto amp_d0 = [&](double f, double gamma) { return gamma * g / std::pow(2 * kPi * f, 2) / d0; };
@@ -276,7 +278,7 @@ TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
         r.f_log_milli = *rc::gen::inRange(0, 2700);  // 1 .. 500 Hz
         r.gamma_centi = *rc::gen::inRange(0, 2001);
         r.e0_centi = *rc::gen::inRange(0, 101);
-        r.mu_deci = *rc::gen::inRange(0, 21);  // 0 .. 2
+        r.mu_deci = *rc::gen::inRange(0, 101);  // 0 .. 10
         r.constant = *rc::gen::inRange(0, 2);
         r.live_f_log_milli = *rc::gen::inRange(0, 2700);
         r.live_gamma_centi = *rc::gen::inRange(0, 2001);
@@ -297,9 +299,10 @@ TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
   for (const std::string& stop : stops)
     std::printf("[ stopped  ] %s\n", stop.substr(0, 400).c_str());
   // The issue's target: 0. Before the jammed-contact treatment (engine_jam.cpp) 2 of these 20
-  // stopped (both periodic, 4 and 21 d0 wide: rings of disks filling the box, and a disk
-  // pinned between the ceiling and a light intruder); with it 0 of 20, and 0 of 60 with
-  // rapidcheck seed 7 (docs/engine.md, "Jammed contacts").
+  // stopped (mu in [0, 2]; both periodic, 4 and 21 d0 wide: rings of disks filling the box,
+  // and a disk pinned between the ceiling and a light intruder). With mu in [0, 10], before
+  // smooth TC collisions (collapse.tc_smooth), 18 of 300 stopped with rapidcheck seed 1, in
+  // frictional floor-wall corners; with them 0 of 3600 (docs/engine.md, "Frictional corners").
   EXPECT_EQ(stops.size(), 0u);
 }
 #else
@@ -313,7 +316,7 @@ TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
     r.f_log_milli = rng.integer(0, 2699);
     r.gamma_centi = rng.integer(0, 2000);
     r.e0_centi = rng.integer(0, 100);
-    r.mu_deci = rng.integer(0, 20);
+    r.mu_deci = rng.integer(0, 100);
     r.constant = rng.integer(0, 1);
     r.live_f_log_milli = rng.integer(0, 2699);
     r.live_gamma_centi = rng.integer(0, 2000);
@@ -326,6 +329,61 @@ TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
   }
 }
 #endif
+
+// --- cases the property found ---------------------------------------------------------------
+
+/// A random case as the property prints it: "[f gamma e0 mu constant live_f live_gamma
+/// intruder d m] N = n, W = w d0, walls|periodic".
+RandomCase printed(std::vector<int> v, int n, int width_d0, bool periodic) {
+  RandomCase r;
+  r.f_log_milli = v[0], r.gamma_centi = v[1], r.e0_centi = v[2], r.mu_deci = v[3];
+  r.constant = v[4], r.live_f_log_milli = v[5], r.live_gamma_centi = v[6], r.intruder = v[7];
+  r.d_deci = v[8], r.m_log_deci = v[9];
+  r.n = n, r.width_d0 = width_d0, r.periodic = periodic;
+  return r;
+}
+
+// Frictional floor-wall corners (docs/engine.md, "Frictional corners"): a disk wedged between
+// the rising floor and a side wall, each collision elastic (TC, or e0 = 0) and frictional,
+// trades spin and motion between the two contacts every 3e-9 s. Smooth TC collisions
+// (collapse.tc_smooth, the default) carry these walled scenes; rough ones stop them (so the
+// test can fail). Found with mu drawn from [0, 10], rapidcheck seeds 1 and 12.
+TEST(NeverStopsCases, FrictionalCornersRunWithSmoothTcAndStopWithout) {
+  const std::vector<RandomCase> corners = {
+      printed({693, 16, 0, 28, 0, 1027, 383, 0, 52, -1}, 36, 4, false),        // e0 = 0, mu 2.8
+      printed({334, 174, 16, 14, 0, 78, 150, 0, 2, -12}, 52, 4, false),        // mu 1.4
+      printed({1051, 844, 44, 59, 0, 252, 1218, 0, 47, -24}, 104, 19, false),  // mu 5.9
+      printed({254, 94, 12, 19, 0, 785, 143, 0, 2, -13}, 60, 10, false),       // mu 1.9
+  };
+  for (RandomCase r : corners) {
+    std::string stop;
+    EXPECT_EQ(case_fails(r, &stop), "");
+    EXPECT_EQ(stop, "") << "smooth TC";
+    r.tc_smooth = false;
+    stop.clear();
+    EXPECT_EQ(case_fails(r, &stop), "");
+    EXPECT_NE(stop, "") << r.text() << ": ran with rough TC collisions: the test lost its scene";
+  }
+}
+
+// Two more stops and one invariant failure the wider property found (each fixed, docs/engine.md):
+//  - rows filling a periodic box on a floor that decelerates faster than g: a cluster pushed
+//    a member into the floor, which the jammed-contact treatment then left out;
+//  - a bed on a still floor (Gamma = 0) given a vibration: the floor started at the old
+//    phase, A sin(phase) above its rest position, inside the disks on it.
+TEST(NeverStopsCases, FloorInClustersAndVibrationFromAStillFloor) {
+  const std::vector<RandomCase> cases = {
+      printed({1312, 926, 30, 31, 1, 134, 1361, 1, 47, -19}, 154, 3, true),
+      printed({194, 421, 52, 19, 0, 382, 1382, 0, 71, -10}, 170, 6, true),
+      printed({418, 0, 13, 0, 0, 221, 4, 0, 1, -30}, 1, 3, false),  // was 0.12 d0 below the floor
+      printed({430, 0, 13, 0, 0, 251, 32, 0, 18, -17}, 62, 13, false),
+  };
+  for (const RandomCase& r : cases) {
+    std::string stop;
+    EXPECT_EQ(case_fails(r, &stop), "");
+    EXPECT_EQ(stop, "");
+  }
+}
 
 // --- the limits: just inside accepted and run, just outside refused -------------------------
 

@@ -54,6 +54,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
   EXPECT_EQ(a.tc_s, b.tc_s);
   EXPECT_EQ(a.v_rebound_mps, b.v_rebound_mps);
   EXPECT_EQ(a.jam_clusters, b.jam_clusters);
+  EXPECT_EQ(a.tc_smooth, b.tc_smooth);
   EXPECT_EQ(a.rest_speed_mps, b.rest_speed_mps);
   EXPECT_EQ(a.horizontal_amplitude_m, b.horizontal_amplitude_m);
   EXPECT_EQ(a.horizontal_frequency_hz, b.horizontal_frequency_hz);
@@ -364,6 +365,7 @@ const BadCase kBadCases[] = {
     {"container: {periodic_x: \"true\"}", "container.periodic_x", {"the string"}},
     {"collapse: {model: foo}", "collapse.model", {"expected vcrit or tc, got \"foo\""}},
     {"collapse: {jam_clusters: 1}", "collapse.jam_clusters", {"expected true or false"}},
+    {"collapse: {tc_smooth: yes please}", "collapse.tc_smooth", {"expected true or false"}},
     {"contact: {restitution: linear}",
      "contact.restitution",
      {"expected velocity_dependent or constant"}},
@@ -404,7 +406,7 @@ const BadCase kBadCases[] = {
     {"contact: {granule_wall: {beta0: 1.5}}",
      "contact.granule_wall.beta0",
      {"contact.granule_wall.beta0 = 1.5: must be a finite number in [-1, 1]"}},
-    {"contact: {granule_granule: {mu: -0.1}}", "contact.granule_granule.mu", {"in [0, 2]"}},
+    {"contact: {granule_granule: {mu: -0.1}}", "contact.granule_granule.mu", {"in [0, 10]"}},
     {"contact: {intruder_wall: {e0: -1}}", "contact.intruder_wall.e0", {"in [0, 1]"}},
     {"contact: {restitution: constant, granule_granule: {e0: 1.5}}",
      "contact.granule_granule.e0",
@@ -674,7 +676,7 @@ TEST(SceneOverride, ApplyOverridesValidatesAtTheEnd) {
 
 TEST(SceneKeys, SchemaKeys) {
   const std::vector<std::string> keys = scene_keys();
-  EXPECT_EQ(keys.size(), 42u);  // 41 + collapse.jam_clusters (issue 9)
+  EXPECT_EQ(keys.size(), 43u);  // 41 + collapse.jam_clusters and collapse.tc_smooth (issue 9)
   EXPECT_EQ(keys.front(), "name");
   EXPECT_EQ(keys.back(), "output.bed_state_rate_hz");
 }

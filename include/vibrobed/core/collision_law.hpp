@@ -51,6 +51,7 @@ struct CollisionOutcome {
   bool clamped = false;
   bool below_v_crit = false;
   bool forced_elastic = false;   ///< e set to 1 by the caller (TC model)
+  bool smooth = false;           ///< tangential impulse left out by the caller (TC model)
   bool min_rebound = false;      ///< e raised to v_rebound / g_n by the minimum rebound
   bool plastic = false;          ///< the engine resolved a jammed cluster (engine_jam.cpp)
   double impulse_n = 0.0;        ///< normal impulse on body a along n [N s] (<= 0)
@@ -64,9 +65,12 @@ struct CollisionOutcome {
 /// Normal: g_n' = -e g_n. Tangential (Walton): g_t' = -beta g_t with
 /// beta = min(beta0, -1 + mu (1 + e) (m_n / m_t) |g_n| / |g_t|) with the effective masses
 /// 1/m_n = 1/m_a + 1/m_b and 1/m_t = 1/m_n + r_a^2/I_a + r_b^2/I_b (for equal uniform disks
-/// m_n / m_t = 1 + 1/q, the closed form of docs/design.md section 2). beta < beta0 is the Coulomb branch.
-/// `force_elastic` sets e = 1 (TC model). Does nothing when the contact is not closing.
+/// m_n / m_t = 1 + 1/q, the closed form of docs/design.md section 2). beta < beta0 is the Coulomb
+/// branch. `force_elastic` sets e = 1 and `smooth` leaves out the tangential impulse (beta = -1):
+/// the TC model's collision within t_c of a previous one, which dissipates nothing. Does nothing
+/// when the contact is not closing.
 CollisionOutcome resolve_collision(CollisionBody& a, CollisionBody& b, const Vec2& normal,
-                                   const ContactLaw& law, bool force_elastic = false);
+                                   const ContactLaw& law, bool force_elastic = false,
+                                   bool smooth = false);
 
 }  // namespace vibrobed

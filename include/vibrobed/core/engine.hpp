@@ -54,6 +54,7 @@ struct RunStats {
   std::uint64_t restitution_clamps = 0;   ///< Eq. 5 outside [0, 1], clamped
   std::uint64_t vcrit_activations = 0;    ///< collisions made elastic by the v_crit rule
   std::uint64_t tc_activations = 0;       ///< collisions made elastic by the TC model
+  std::uint64_t tc_smooth = 0;            ///< frictional collisions TC made smooth
   std::uint64_t min_rebounds = 0;         ///< collisions raised to the minimum rebound speed
   std::uint64_t jam_clusters = 0;         ///< jammed collisions resolved as a plastic cluster
   std::uint64_t jam_members = 0;          ///< disks in those clusters, summed

@@ -43,9 +43,10 @@ inline constexpr std::size_t kMaxIntruders = 1000;
 
 // Contacts (Table I ranges and beyond).
 inline constexpr Interval kE0{0.0, 1.0};  ///< restitution slope e0 [-], both models
-/// Coulomb friction [-]. Above 2 random accepted scenes (narrow boxes, walls) fell into
-/// frictional Zeno cascades that the minimum rebound does not stop (docs/engine.md).
-inline constexpr Interval kMu{0.0, 2.0};
+/// Coulomb friction [-]: the range. Carried since TC collisions are smooth
+/// (collapse.tc_smooth): 0 stops in 3600 random accepted scenes with mu in [0, 10]
+/// (docs/engine.md, "Frictional corners").
+inline constexpr Interval kMu{0.0, 10.0};
 inline constexpr Interval kBeta0{-1.0, 1.0};  ///< tangential restitution cap [-]
 
 // Granules.
