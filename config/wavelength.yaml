@@ -154,12 +154,13 @@ collapse:
   # t_c: TC model contact duration [s]. Default: 3e-6 (where the observables are the
   # paper's rule's, docs/tradeoff.md). Allowed: > 0 with model tc, >= 0 (unused) with vcrit.
   tc_s: 3e-6
-  # TC collisions are also smooth: a collision within tc_s of a disk's previous one takes no
-  # tangential impulse, so it dissipates nothing (Luding and McNamara: no dissipation within
-  # the contact duration). Without it a disk wedged in a floor-wall corner trades spin and
-  # motion between the two at 1e9 collisions per second, and mu above 2 is not carried
-  # (docs/engine.md, "Frictional corners"). Only collisions that repeat within tc_s change.
-  # Default: true. Allowed: true, false.
+  # Smooth TC collisions in a burst: while a disk of a collision has taken part in more than
+  # 1000 events within 1 ms, a collision within tc_s of its previous one is also frictionless
+  # (no tangential impulse), so it dissipates nothing (the TC model's idea: no dissipation
+  # within the contact duration). Without it a disk wedged in a floor-wall corner trades spin
+  # and motion between the two at 1e9 collisions per second, and mu above 2 is not carried
+  # (docs/engine.md, "Frictional corners"). A bed without bursts (the main scene, steady
+  # state) is bit-identical either way. Default: true. Allowed: true, false.
   tc_smooth: true
   # Minimum normal rebound speed [m/s]: a collision whose rebound would be slower separates
   # at this speed (e_eff = max(e, v_rebound / v_impact); energy is added only below it). A bed

@@ -831,13 +831,14 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   const bool tc = scene_.collapse == CollapseModel::TC &&
                   (now_ - a.last_collision < scene_.tc_s || now_ - b.last_collision < scene_.tc_s);
   const ContactLaw& law = pair_law(a, b);
-  const CollisionOutcome out = resolve_collision(ba, bb, n, law, tc, tc && scene_.tc_smooth);
+  const CollisionOutcome out = resolve_collision(ba, bb, n, law, tc, smooth_tc_collision(tc, a, b));
   // A collapse rule that would send a disk straight into a contact behind it feeds a cascade
   // around the jammed contacts instead: the touching cluster is resolved plastically at once
   // (engine_jam.cpp).
   if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters &&
       jam_candidate(out.normal_speed_mps, a, b) &&
-      (blocked_behind(i, j, -n) || blocked_behind(j, i, n))) {
+      (blocked_behind(i, -n, in_burst(a) || in_burst(b)) ||
+       blocked_behind(j, n, in_burst(a) || in_burst(b)))) {
     resolve_jam(i, static_cast<std::int32_t>(j), n, rec);
     if (rec) {
       rec->gap_m = dr.norm() - sigma;
@@ -882,7 +883,8 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, const Vec2& bounda
   CollisionBody ba{a.v, a.omega, a.radius, a.inv_mass, a.inv_inertia};
   CollisionBody wall{boundary_v, 0.0, 0.0, 0.0, 0.0};
   const bool tc = scene_.collapse == CollapseModel::TC && now_ - a.last_collision < scene_.tc_s;
-  const CollisionOutcome out = resolve_collision(ba, wall, n, law, tc, tc && scene_.tc_smooth);
+  const CollisionOutcome out =
+      resolve_collision(ba, wall, n, law, tc, smooth_tc_collision(tc, a, a));
   if (rec) {
     rec->normal = n;
     rec->boundary_vy_mps = boundary_v.y();
@@ -894,7 +896,7 @@ void Engine::collide_boundary(std::uint32_t i, const Vec2& n, const Vec2& bounda
   if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters &&
       jam_candidate(out.normal_speed_mps, a, a)) {
     const bool eligible = n.y() >= 0.0 && boundary_v.x() == 0.0 && boundary_v.y() == 0.0;
-    if (eligible && blocked_behind(i, i, -n)) {
+    if (eligible && blocked_behind(i, -n, in_burst(a))) {
       resolve_jam(i, -1, n, rec);
       if (rec) record_jam(*rec, law, out.normal_speed_mps);
       ++a.counter;

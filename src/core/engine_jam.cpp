@@ -36,19 +36,25 @@ namespace {
 // Touching: a gap below 1e-9 d0. Disks in a jammed ring sit at gaps of the rounding of their
 // positions (1e-19 m for d0 = 1.5 mm); a gap this small elsewhere has probability ~0.
 constexpr double kTouchGapD0 = 1e-9;
+// In a burst the cascade may run in a slack above that: a 3 d0 intruder and a granule filling
+// a 4 d0 periodic box left 1.5e-12 m (1.03e-9 d0) between them, crossed at 0.44 m/s 3e11
+// times per second. A disk in a burst counts as blocked up to this gap.
+constexpr double kBurstTouchGapD0 = 1e-6;
 // A cluster stops growing at this many disks. After this many sweeps without convergence it
 // is moved on rigidly: fewer sweeps cost less and jam less afterwards (main scene seed 94, 2 s,
 // before the speed rule below: 5.0 s of CPU with 50 sweeps, 2.1 s with 20, 0.92 s with 10,
 // 1.3 s with 3).
 constexpr std::size_t kMaxClusterDisks = 512;
 constexpr int kMaxSweeps = 10;
-constexpr std::uint64_t kJamBurstEvents = 1000;  // events of one disk within 1 ms
+// A burst: more than this many events of one disk within its 1 ms watchdog window (legitimate
+// peaks: at most 2128 over main-scene seeds 1-1000, first landing; cascades reach 20000).
+constexpr std::uint64_t kBurstEvents = 1000;
 constexpr std::int32_t kFloorContact = -2;  // JamContact::b of the floor (other boundaries: -1)
 }  // namespace
 
 // Which collisions may jam: slow ones (below twice the larger of v_rebound and 1e-2 m/s: the
 // rebound's separations run around a ring at about v_rebound), and faster ones only while a
-// disk is in a burst (more than kJamBurstEvents events in its current 1 ms watchdog window:
+// disk is in a burst (more than kBurstEvents events in its current 1 ms watchdog window:
 // TC's elastic collisions circulate around a ring at any speed, at 1e7 per second). A floor
 // impact running up a column of touching disks at a normal rate stays binary: else a cluster
 // moved on rigidly would fly on as a clump and jam again at each impact (measured: main-scene
@@ -58,12 +64,12 @@ double Engine::jam_speed_mps(const Scene& s) {
   return 2.0 * std::max(s.v_rebound_mps, 1e-2);
 }
 
+bool Engine::in_burst(const Disk& d) const {
+  return now_ - d.wd_start_s <= 1e-3 && d.wd_events > kBurstEvents;
+}
+
 bool Engine::jam_candidate(double normal_speed_mps, const Disk& a, const Disk& b) const {
-  if (normal_speed_mps < jam_speed_mps_) return true;
-  auto bursting = [this](const Disk& d) {
-    return now_ - d.wd_start_s <= 1e-3 && d.wd_events > kJamBurstEvents;
-  };
-  return bursting(a) || bursting(b);
+  return normal_speed_mps < jam_speed_mps_ || in_burst(a) || in_burst(b);
 }
 
 // Calls f(k, shift_x) for every disk k that may touch disk i (its 3x3 cells, the big disks;
@@ -112,10 +118,10 @@ void Engine::record_jam(EventRecord& rec, const ContactLaw& law, double normal_s
   rec.outcome.e = 0.0;
 }
 
-bool Engine::blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& dir) const {
+bool Engine::blocked_behind(std::uint32_t i, const Vec2& dir, bool burst) const {
   const Disk& d = disks_[i];
   const Vec2 r = position_at(d, now_);
-  const double touch = kTouchGapD0 * scene_.granule_diameter_m;
+  const double touch = (burst ? kBurstTouchGapD0 : kTouchGapD0) * scene_.granule_diameter_m;
   // Boundaries behind the disk.
   if (dir.y() < 0.0 && r.y() - d.radius - floor_.y(now_) < touch) return true;
   if (dir.y() > 0.0 && ceiling_ - r.y() - d.radius < touch) return true;
@@ -126,7 +132,9 @@ bool Engine::blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& 
   }
   bool blocked = false;
   for_each_touching(i, [&](std::uint32_t k, double shift) {
-    if (blocked || k == partner) return;
+    // The partner counts too: in a box its ring fills (a 3 d0 intruder and a granule in a 4 d0
+    // periodic box), its other periodic image is behind (measured: 3e11 collisions per s).
+    if (blocked) return;
     const Disk& o = disks_[k];
     if (o.radius <= 0.0) return;
     Vec2 dr = position_at(o, now_) - r;

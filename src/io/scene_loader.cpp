@@ -125,7 +125,7 @@ std::vector<Field> make_fields() {
       {"collapse.tc_s", VIBROBED_FIELD(double, tc_s), "a finite number >= 0, > 0 with model tc",
        "TC model contact duration [s]"},
       {"collapse.tc_smooth", VIBROBED_FIELD(bool, tc_smooth), "true or false",
-       "TC collisions are also frictionless (no tangential impulse)"},
+       "TC collisions of a disk in a burst are also frictionless"},
       {"collapse.v_rebound_mps", VIBROBED_FIELD(double, v_rebound_mps), "a finite number in [0, 1]",
        "minimum normal rebound speed, 0: off [m/s]"},
       {"collapse.jam_clusters", VIBROBED_FIELD(bool, jam_clusters), "true or false",

@@ -373,8 +373,7 @@ TEST(ExtremesIntruder, TooWideIsRefused) {
 // e0 = 0: elastic, the floor pumps energy in and nothing takes it out; e0 = 1: e = 1 - v^0.2,
 // strongly dissipative (e = 0.37 at 0.1 m/s; TC alone lets it collapse onto the floor, so the
 // minimum rebound carries it). The elastic bed must stand far higher (time average over the
-// second half of the run): 19.1 against 9.8 d0 (1.96x; 2.05x before TC collisions were made
-// smooth, one chaotic run each), so the bound is 1.5x.
+// second half of the run).
 TEST(ExtremesContact, RestitutionSlopeZeroAndOne) {
   Scene elastic = bed();
   elastic.granule_granule.e0 = elastic.granule_wall.e0 = 0.0;
@@ -383,7 +382,7 @@ TEST(ExtremesContact, RestitutionSlopeZeroAndOne) {
   lossy.granule_granule.e0 = lossy.granule_wall.e0 = 1.0;
   lossy.v_rebound_mps = 1e-2;
   const Checked c1 = expect_runs_through(lossy, 1.0, 100, "e0 = 1, v_rebound = 1e-2");
-  EXPECT_GT(c0.late_mean_y_d0, 1.5 * c1.late_mean_y_d0) << describe(c0) << "; " << describe(c1);
+  EXPECT_GT(c0.late_mean_y_d0, 2.0 * c1.late_mean_y_d0) << describe(c0) << "; " << describe(c1);
 }
 
 // Constant restitution with e0 = 1 is e = 0: perfectly inelastic, the textbook collapse

@@ -72,10 +72,7 @@ TEST(JammedContacts, ARingColumnRunsToTheEndAndStopsWithoutTheTreatment) {
 // clusters; here rebuilt by hand): wall collisions against a disk touching behind start
 // clusters, and the run keeps the invariants through a live change to Gamma = 3.5.
 TEST(JammedContacts, ARowBetweenTwoWallsRunsToTheEnd) {
-  // With smooth TC collisions (collapse.tc_smooth, the default) this row no longer jams at
-  // the walls; rough ones keep it jamming there, so the wall path stays tested.
-  Scene s = box("wall_row", 60, 3, false, 1.93642, 0.14, 0.4, 0.8, 366.471);
-  s.tc_smooth = false;
+  const Scene s = box("wall_row", 60, 3, false, 1.93642, 0.14, 0.4, 0.8, 366.471);
   Engine e(s);
   int wall_clusters = 0;
   e.set_event_observer([&](const EventRecord& r) {

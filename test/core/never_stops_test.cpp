@@ -366,9 +366,11 @@ TEST(NeverStopsCases, FrictionalCornersRunWithSmoothTcAndStopWithout) {
   }
 }
 
-// Two more stops and one invariant failure the wider property found (each fixed, docs/engine.md):
+// Three more stops and one invariant failure the wider property found (each fixed,
+// docs/engine.md):
 //  - rows filling a periodic box on a floor that decelerates faster than g: a cluster pushed
 //    a member into the floor, which the jammed-contact treatment then left out;
+//  - a ring of two disks, whose slack was just above the touching gap;
 //  - a bed on a still floor (Gamma = 0) given a vibration: the floor started at the old
 //    phase, A sin(phase) above its rest position, inside the disks on it.
 TEST(NeverStopsCases, FloorInClustersAndVibrationFromAStillFloor) {
@@ -377,6 +379,9 @@ TEST(NeverStopsCases, FloorInClustersAndVibrationFromAStillFloor) {
       printed({194, 421, 52, 19, 0, 382, 1382, 0, 71, -10}, 170, 6, true),
       printed({418, 0, 13, 0, 0, 221, 4, 0, 1, -30}, 1, 3, false),  // was 0.12 d0 below the floor
       printed({430, 0, 13, 0, 0, 251, 32, 0, 18, -17}, 62, 13, false),
+      // A light 3 d0 intruder and a granule filling a 4 d0 periodic box: a ring of two with
+      // 1.5e-12 m of slack, crossed 3e11 times per second (kBurstTouchGapD0).
+      printed({1483, 648, 32, 12, 0, 453, 1173, 1, 69, -17}, 60, 4, true),
   };
   for (const RandomCase& r : cases) {
     std::string stop;

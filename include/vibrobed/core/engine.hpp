@@ -373,7 +373,16 @@ class Engine {
   // Jammed contacts (engine_jam.cpp).
   static double jam_speed_mps(const Scene& s);
   bool jam_candidate(double normal_speed_mps, const Disk& a, const Disk& b) const;
-  bool blocked_behind(std::uint32_t i, std::uint32_t partner, const Vec2& dir) const;
+  // A disk in a burst: more than kBurstEvents events in its current 1 ms watchdog window.
+  bool in_burst(const Disk& d) const;
+  // A TC collision of a disk in a burst is smooth (collapse.tc_smooth).
+  bool smooth_tc_collision(bool tc, const Disk& a, const Disk& b) const {
+    return tc && scene_.tc_smooth && (in_burst(a) || in_burst(b));
+  }
+  // Disk i touches a disk or a boundary on the side dir points to (the collision partner's
+  // own image is on the other side; another periodic image of it counts). `burst`: a disk of
+  // the collision is in a burst, and a wider gap counts as touching.
+  bool blocked_behind(std::uint32_t i, const Vec2& dir, bool burst) const;
   // j < 0: disk i against the boundary with normal n (from the disk towards it).
   void resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n, EventRecord* rec);
   static void record_jam(EventRecord& rec, const ContactLaw& law, double normal_speed_mps);

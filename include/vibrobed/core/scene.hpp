@@ -136,10 +136,12 @@ struct Scene {
   CollapseModel collapse = CollapseModel::TC;
   double v_crit_mps = 1e-6;  ///< e = 1 below this normal impact speed [m/s], >= 0
   double tc_s = 3e-6;        ///< TC model contact duration [s], > 0 with CollapseModel::TC
-  /// TC collisions are also smooth: a collision within tc_s of a disk's previous one takes no
-  /// tangential impulse (beta = -1), so it dissipates nothing at all. Off: friction still
-  /// acts, and a disk wedged in a floor-wall corner can trade spin and motion between the two
-  /// at 1e9 collisions per second (docs/engine.md, "Frictional corners").
+  /// Smooth TC collisions in a burst: while a disk of the collision is in a burst (more than
+  /// 1000 events within its 1 ms watchdog window), a collision within tc_s of its previous one
+  /// also takes no tangential impulse (beta = -1), so it dissipates nothing at all. Off:
+  /// friction still acts there, and a disk wedged in a floor-wall corner can trade spin and
+  /// motion between the two contacts at 1e9 collisions per second (docs/engine.md, "Frictional
+  /// corners"). A bed without bursts is bit-identical either way.
   bool tc_smooth = true;
   /// Minimum normal rebound speed [m/s], in limits::kVReboundMps (0: off): a collision whose
   /// rebound would be slower separates at this speed (e_eff = max(e, v_rebound / v)). Bounds
