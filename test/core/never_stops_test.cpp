@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <sstream>
 #include <string>
@@ -260,9 +261,15 @@ std::string case_fails(const RandomCase& r, std::string* stopped = nullptr) {
 
 #ifdef VIBROBED_HAVE_RAPIDCHECK
 TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
+  // Fixed: the same cases on every run. Larger studies (docs/engine.md) set
+  // VIBROBED_PROPERTY_SEED and VIBROBED_PROPERTY_CASES.
+  auto env = [](const char* name, unsigned long long fallback) {
+    const char* v = std::getenv(name);
+    return v ? std::strtoull(v, nullptr, 10) : fallback;
+  };
   rc::detail::TestParams params;
-  params.seed = 20261215;  // fixed: the same cases on every run
-  params.maxSuccess = 20;
+  params.seed = env("VIBROBED_PROPERTY_SEED", 20261215);
+  params.maxSuccess = static_cast<int>(env("VIBROBED_PROPERTY_CASES", 20));
   params.maxSize = 100;
   rc::detail::TestMetadata meta;
   meta.id = "NeverStopsProperty/AcceptedScenesAndLiveRequests";
@@ -294,8 +301,10 @@ TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
   std::ostringstream os;
   rc::detail::printResultMessage(result, os);
   EXPECT_TRUE(result.template is<rc::detail::SuccessResult>()) << os.str();
-  std::printf("[ property ] %d accepted scenes with live requests: invariants held; %zu stopped\n",
-              runs, stops.size());
+  std::printf(
+      "[ property ] seed %llu: %d accepted scenes with live requests: invariants held; %zu "
+      "stopped\n",
+      static_cast<unsigned long long>(params.seed), runs, stops.size());
   for (const std::string& stop : stops)
     std::printf("[ stopped  ] %s\n", stop.substr(0, 400).c_str());
   // The target: 0. Before the jammed-contact treatment (engine_jam.cpp) 2 of these 20
