@@ -834,11 +834,12 @@ void Engine::collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec) {
   const CollisionOutcome out = resolve_collision(ba, bb, n, law, tc, smooth_tc_collision(tc, a, b));
   // A collapse rule that would send a disk straight into a contact behind it feeds a cascade
   // around the jammed contacts instead: the touching cluster is resolved plastically at once
-  // (engine_jam.cpp).
-  if ((out.min_rebound || out.forced_elastic) && scene_.jam_clusters &&
+  // (engine_jam.cpp). An elastic collision within tc_s of a disk in a burst counts too: a ring
+  // of two elastic disks filling a periodic box takes no collapse rule, at 1e11 collisions/s.
+  const bool burst = in_burst(a) || in_burst(b);
+  if ((out.min_rebound || out.forced_elastic || (tc && burst)) && scene_.jam_clusters &&
       jam_candidate(out.normal_speed_mps, a, b) &&
-      (blocked_behind(i, -n, in_burst(a) || in_burst(b)) ||
-       blocked_behind(j, n, in_burst(a) || in_burst(b)))) {
+      (blocked_behind(i, -n, burst) || blocked_behind(j, n, burst))) {
     resolve_jam(i, static_cast<std::int32_t>(j), n, rec);
     if (rec) {
       rec->gap_m = dr.norm() - sigma;

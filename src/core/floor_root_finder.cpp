@@ -56,6 +56,15 @@ FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floo
       step = hd < 0.0 ? hp / -hd : 1e300;
     }
     if (!(step > 0.0) || step < 1e-15 * (1.0 + std::abs(t))) {
+      // Closing, with a gap above the tolerance that the time grid cannot resolve (a fast
+      // floor: at 12.8 m/s one step of t's rounding is 1.4e-14 m): the contact is now. The
+      // branch below would have jumped over it (found by the never-stops property: the floor
+      // rising at 19 m/s passed through a disk).
+      if (hd < 0.0) {
+        out.found = true;
+        out.time_s = t;
+        return out;
+      }
       // Resting and receding at once (h ~ 0, h' ~ 0): the floor is decelerating faster than
       // gravity (h'' >= 0). A third-order bound keeps h'' >= 0, hence h >= 0, for
       // s < hdd / jerk; otherwise take the smallest representable step forward.

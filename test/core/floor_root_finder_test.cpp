@@ -233,6 +233,23 @@ TEST(EarliestFloorContact, RestingOnAPushingFloorContactsNow) {
             q.tolerance_m);
 }
 
+// A floor rising at 18.9 m/s and decelerating at 2 g (Gamma = 15.2 at 1.24 Hz, the never-stops
+// property's case), a disk closing at 12.8 m/s: the gap just above the tolerance is below what
+// one step of t's rounding resolves. The contact is now; the finder used to take the resting
+// branch's third-order step (3.8 ms) over it, and the floor passed through the disk.
+TEST(EarliestFloorContact, FastClosingGapBelowTheTimeResolutionContactsNow) {
+  const double w = 2 * kPi * 1.24451, a = 15.22 * 9.8 / (w * w), t = 0.128014684;
+  const double phi = 0.5 * kPi + 0.1296;  // y = -A cos(phi): rising past the mean, at 2 g down
+  const FloorMotion floor{a, w, phi - w * t, 0.0};
+  const double r = 0.75e-3, tol = 1e-14;
+  ASSERT_GT(-9.8 - floor.ay(t), 0.0) << "the floor must decelerate faster than g";
+  FloorQuery q{t, r + floor.y(t) + 1.2e-14, floor.vy(t) - 12.8, r, 9.8, t + 2.5e-4, tol};
+  const FloorContact fc = earliest_floor_contact(q, floor);
+  ASSERT_TRUE(fc.found) << "the floor passed through the disk";
+  EXPECT_NEAR(fc.time_s, t, 1e-13);
+  EXPECT_FALSE(fc.below_floor);
+}
+
 TEST(EarliestFloorContact, DropOnAStaticFloorMatchesFreeFall) {
   FloorMotion still{0.0, 2 * kPi * 10, 0.0, 0.0};
   for (double h : {1e-6, 1e-3, 0.05}) {

@@ -375,11 +375,11 @@ TEST(NeverStopsCases, FrictionalCornersRunWithSmoothTcAndStopWithout) {
   }
 }
 
-// Three more stops and one invariant failure the wider property found (each fixed,
-// docs/engine.md):
+// More stops and one invariant failure the wider property found (each fixed, docs/engine.md):
 //  - rows filling a periodic box on a floor that decelerates faster than g: a cluster pushed
 //    a member into the floor, which the jammed-contact treatment then left out;
-//  - a ring of two disks, whose slack was just above the touching gap;
+//  - a ring of two disks, whose slack was just above the touching gap, and its elastic twin;
+//  - a floor fast enough to step over its contact with a disk;
 //  - a bed on a still floor (Gamma = 0) given a vibration: the floor started at the old
 //    phase, A sin(phase) above its rest position, inside the disks on it.
 TEST(NeverStopsCases, FloorInClustersAndVibrationFromAStillFloor) {
@@ -391,6 +391,12 @@ TEST(NeverStopsCases, FloorInClustersAndVibrationFromAStillFloor) {
       // A light 3 d0 intruder and a granule filling a 4 d0 periodic box: a ring of two with
       // 1.5e-12 m of slack, crossed 3e11 times per second (kBurstTouchGapD0).
       printed({1483, 648, 32, 12, 0, 453, 1173, 1, 69, -17}, 60, 4, true),
+      // The same ring with elastic disks (e0 = 0): no collapse rule, so no cluster before a
+      // burst counted.
+      printed({1364, 802, 0, 47, 0, 322, 210, 1, 97, -1}, 98, 4, true),
+      // A floor rising at 19 m/s (Gamma = 15.2 at 1.24 Hz) passed through a disk closing at
+      // 12.8 m/s: the floor root finder stepped over a contact (floor_root_finder_test.cpp).
+      printed({349, 769, 26, 16, 0, 95, 1522, 0, 115, -29}, 66, 8, false),
   };
   for (const RandomCase& r : cases) {
     std::string stop;

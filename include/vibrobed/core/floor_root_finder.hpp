@@ -7,7 +7,8 @@
 // stays positive for s < s* = (h' + sqrt(h'^2 + 2 M h)) / M. Stepping by s* therefore can never
 // jump over a root, however grazing ("conservative advancement"); near a transversal root the
 // steps converge quadratically. A contact is declared when h <= tolerance while closing
-// (h' < 0), or when resting (h' ~ 0) on a floor pushing up (h'' < 0).
+// (h' < 0), or when resting (h' ~ 0) on a floor pushing up (h'' < 0), or when closing with a
+// gap below what one step of the time's rounding resolves (|h'| 1e-15 (1 + t)).
 // The same search finds a moving side wall (horizontal shaking): the "height" is then x or
 // -x, gravity 0, and the wall position sign * x_c(t) + offset.
 #pragma once
@@ -44,9 +45,9 @@ struct FloorQuery {
 };
 
 /// Earliest contact in [t_now, t_max]. Never later than the true first contact; never a
-/// contact where the gap exceeds the tolerance. If max_iterations is reached, the result is
-/// not found and `time_s` holds the instant up to which no contact is guaranteed (the caller
-/// re-asks from there).
+/// contact where the gap exceeds the tolerance or, closing fast, |h'| 1e-15 (1 + t). If
+/// max_iterations is reached, the result is not found and `time_s` holds the instant up to which no
+/// contact is guaranteed (the caller re-asks from there).
 FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floor);
 
 }  // namespace vibrobed
