@@ -149,6 +149,7 @@ void Engine::resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n_ij, Even
   jam_members_.clear();
   jam_v_.clear();
   jam_v_before_.clear();
+  jam_omega_before_.clear();
   jam_contacts_.clear();
   const double touch = kTouchGapD0 * scene_.granule_diameter_m;
   const double xc = walls_move_ ? shake_.y(now_) : 0.0;
@@ -174,6 +175,7 @@ void Engine::resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n_ij, Even
     const Disk& d = disks_[k];
     jam_v_.push_back(d.v);
     jam_v_before_.push_back(d.v);
+    jam_omega_before_.push_back(d.omega);
     if (ceiling_ - d.r.y() - d.radius < touch)
       jam_contacts_.push_back({k, -1, Vec2(0.0, 1.0), Vec2::Zero(), 0.0});
     if (d.r.y() - d.radius - floor_y < touch)
@@ -277,7 +279,14 @@ void Engine::resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n_ij, Even
       }
     }
   }
-  // Energy: translational only (spins are untouched: the cluster is frictionless).
+  // A rigid cluster moves on as one body: a member's own spin would slide at every contact it
+  // touches, and friction stops it. Left spinning (the cluster is frictionless), a jammed pile
+  // never came to rest: the densest lattice on a still floor kept 45 disks spinning at
+  // omega a = 0.1 m/s, above collapse.rest_speed_mps, while every disk moved slower than
+  // 0.02 m/s. Its rotational energy is a loss. Otherwise spins are untouched.
+  const bool stop_spins = rotation_ && sweep == kMaxSweeps;
+  double spin_loss = 0.0;
+  // Energy: translational (and, with stop_spins, the spins' loss).
   double ke_after = 0.0;
   for (std::size_t m = 0; m < jam_members_.size(); ++m) {
     Disk& d = disks_[jam_members_[m]];
@@ -285,7 +294,12 @@ void Engine::resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n_ij, Even
     ke_after += 0.5 * d.mass * jam_v_[m].squaredNorm();
     d.v = jam_v_[m];
     d.last_collision = now_;
+    if (stop_spins) {
+      spin_loss += 0.5 * d.inertia * d.omega * d.omega;
+      d.omega = 0.0;
+    }
   }
+  stats_.energy_dissipated_J += spin_loss;
   if (boundary_worked) {
     stats_.energy_from_floor_J += ke_after - ke_before;
   } else {
@@ -302,6 +316,7 @@ void Engine::resolve_jam(std::uint32_t i, std::int32_t j, const Vec2& n_ij, Even
       rec->cluster.push_back(k);
       DiskState before = disk(k);
       before.velocity_mps = jam_v_before_[m];
+      before.omega_radps = jam_omega_before_[m];
       rec->cluster_before.push_back(before);
       rec->cluster_after.push_back(disk(k));
     }

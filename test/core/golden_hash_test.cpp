@@ -14,7 +14,9 @@
 // rest); main, walls, intruders, shake and ramp take no cluster and kept their hashes.
 // Smooth TC collisions of a disk in a burst (collapse.tc_smooth), the floor in every jammed
 // cluster that touches it and a vibration started from a still floor at phase 0 (issue 9,
-// session 7) left all seven as they were: no disk of these scenes is in a burst.
+// session 7) left all seven as they were: no disk of these scenes is in a burst. Stopping the
+// spins of a rigid cluster (engine_jam.cpp, same session) changed wide and gamma0.5 again,
+// the two scenes with clusters; they were re-recorded, the other five kept their hashes.
 #include <gtest/gtest.h>
 
 #include <cinttypes>
@@ -79,8 +81,8 @@ TEST(EngineGolden, TrajectoriesAreBitIdenticalToTheRecordedBuild) {
       {"intruders", 1.5, 215017, 0x0f8bfc878228f611ull},
       {"shake", 1.0, 167247, 0xd7f710cc106c6d0eull},
       {"ramp", 1.2, 176252, 0x956453a0c0d9c6b8ull},
-      {"wide", 0.5, 1118897, 0x4e952b860d95322aull},
-      {"gamma0.5", 1.0, 463576, 0xdab2a9addf886f2cull},
+      {"wide", 0.5, 1117042, 0xe15b9314f8f703d4ull},
+      {"gamma0.5", 1.0, 473455, 0x4fb012ee536b54b5ull},
   };
   for (const Golden& g : cases) {
     Engine e(golden_scene(g.name));

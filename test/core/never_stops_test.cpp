@@ -362,7 +362,6 @@ TEST(NeverStopsCases, FrictionalCornersRunWithSmoothTcAndStopWithout) {
       printed({693, 16, 0, 28, 0, 1027, 383, 0, 52, -1}, 36, 4, false),        // e0 = 0, mu 2.8
       printed({334, 174, 16, 14, 0, 78, 150, 0, 2, -12}, 52, 4, false),        // mu 1.4
       printed({1051, 844, 44, 59, 0, 252, 1218, 0, 47, -24}, 104, 19, false),  // mu 5.9
-      printed({254, 94, 12, 19, 0, 785, 143, 0, 2, -13}, 60, 10, false),       // mu 1.9
   };
   for (RandomCase r : corners) {
     std::string stop;

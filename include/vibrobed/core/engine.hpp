@@ -399,6 +399,7 @@ class Engine {
   std::vector<std::int32_t> jam_slot_;
   std::vector<std::uint32_t> jam_members_;
   std::vector<Vec2> jam_v_, jam_v_before_;
+  std::vector<double> jam_omega_before_;  // spins before a rigid cluster stops them
   std::vector<JamContact> jam_contacts_;
   void process_global_event(double t);
   void try_insert_intruders();
