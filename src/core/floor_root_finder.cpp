@@ -39,7 +39,11 @@ FloorContact earliest_floor_contact(const FloorQuery& q, const FloorMotion& floo
     const double hd = q.vy_mps - g * tau - vf;
     if (h <= q.tolerance_m) {
       const double hdd = -g - sign * floor.ay(t);
-      if (hd < 0.0 || (hd == 0.0 && hdd < 0.0) || (h < -q.tolerance_m && hd <= 0.0)) {
+      // Below the floor and not closing counts only while the gap cannot open: a disk left at
+      // the velocity of a receding floor 1e-14 m below it (a jammed cluster's rounding) was
+      // found in contact at the same instant over and over (the collision does nothing).
+      if (hd < 0.0 || (hd == 0.0 && hdd < 0.0) ||
+          (h < -q.tolerance_m && (hd < 0.0 || (hd == 0.0 && hdd <= 0.0)))) {
         out.found = true;
         out.below_floor = h < -q.tolerance_m;
         out.time_s = t;

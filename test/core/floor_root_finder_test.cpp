@@ -250,6 +250,22 @@ TEST(EarliestFloorContact, FastClosingGapBelowTheTimeResolutionContactsNow) {
   EXPECT_FALSE(fc.below_floor);
 }
 
+// A disk at the velocity of a floor that decelerates faster than g, 1.02e-14 m below it (a
+// jammed cluster's rounding, tolerance 1e-14 m): the gap opens by itself, so it is no contact
+// now. It used to be one, at the same instant over and over: the collision does nothing, the
+// search found it again (the never-stops property, rapidcheck seeds 26 and 28).
+TEST(EarliestFloorContact, BelowARecedingFloorAtItsVelocityIsNoContact) {
+  const double w = 2 * kPi * 1.61808, a = 9.78 * 9.8 / (w * w), t = 0.179231275164;
+  const double phi = 0.5 * kPi + 0.3;  // rising past the mean, decelerating faster than g
+  const FloorMotion floor{a, w, phi - w * t, 0.0};
+  const double r = 0.75e-3, tol = 1e-14;
+  ASSERT_GT(-9.8 - floor.ay(t), 0.0) << "the floor must decelerate faster than g";
+  FloorQuery q{t, r + floor.y(t) - 1.02e-14, floor.vy(t), r, 9.8, t + 0.2, tol};
+  const FloorContact fc = earliest_floor_contact(q, floor);
+  // The disk flies (it lands after the window, or in it, later): searched past now either way.
+  EXPECT_GT(fc.time_s, t + 1e-4) << (fc.found ? "contact" : "no contact") << " at " << fc.time_s;
+}
+
 TEST(EarliestFloorContact, DropOnAStaticFloorMatchesFreeFall) {
   FloorMotion still{0.0, 2 * kPi * 10, 0.0, 0.0};
   for (double h : {1e-6, 1e-3, 0.05}) {
