@@ -310,8 +310,9 @@ TEST(NeverStopsProperty, AcceptedScenesAndLiveRequestsRunToTheEnd) {
   // The target: 0. Before the jammed-contact treatment (engine_jam.cpp) 2 of these 20
   // stopped (mu in [0, 2]; both periodic, 4 and 21 d0 wide: rings of disks filling the box,
   // and a disk pinned between the ceiling and a light intruder). With mu in [0, 10], before
-  // smooth TC collisions (collapse.tc_smooth), 18 of 300 stopped with rapidcheck seed 1, in
-  // frictional floor-wall corners; with them 0 of 3600 (docs/engine.md, "Frictional corners").
+  // smooth TC collisions (collapse.tc_smooth), 18 of 300 stopped with rapidcheck seed 1, most
+  // in frictional floor-wall corners; with them and the fixes of NeverStopsCases, 0 of 10,800
+  // (seeds 1-36; docs/engine.md, "Frictional corners").
   EXPECT_EQ(stops.size(), 0u);
 }
 #else

@@ -43,8 +43,8 @@ inline constexpr std::size_t kMaxIntruders = 1000;
 
 // Contacts (Table I ranges and beyond).
 inline constexpr Interval kE0{0.0, 1.0};  ///< restitution slope e0 [-], both models
-/// Coulomb friction [-]: the range. Carried since TC collisions are smooth
-/// (collapse.tc_smooth): 0 stops in 3600 random accepted scenes with mu in [0, 10]
+/// Coulomb friction [-]: the range. Carried since TC collisions in a burst are smooth
+/// (collapse.tc_smooth): 0 stops in 10,800 random accepted scenes with mu in [0, 10]
 /// (docs/engine.md, "Frictional corners").
 inline constexpr Interval kMu{0.0, 10.0};
 inline constexpr Interval kBeta0{-1.0, 1.0};  ///< tangential restitution cap [-]
