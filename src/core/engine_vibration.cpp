@@ -202,9 +202,10 @@ void Engine::apply_axis(bool vertical) {
   const double w_now = m.omega(now_), a_now = m.amplitude(now_);
   FloorMotion next;
   // Keep the phase continuous; reduce it to [0, 2 pi) to keep cos/sin accurate. A still axis
-  // (amplitude 0: every instant is a mean crossing) starts at phase 0, where y = 0 too: at
-  // the old phase the floor or walls jumped to A sin(phase), into the disks resting on them.
-  next.phase0_rad = a_now > 0.0 ? std::fmod(m.phase(now_), 2.0 * kPi) : 0.0;
+  // (amplitude 0: every instant is a mean crossing) starts at its mean, rising: phase pi/2
+  // (y = -A cos(phase) = 0). At the old phase the floor or walls jumped to -A cos(phase),
+  // into the disks resting on them.
+  next.phase0_rad = a_now > 0.0 ? std::fmod(m.phase(now_), 2.0 * kPi) : 0.5 * kPi;
   next.t0_s = now_;
   if (c.freeze) {
     next.omega_radps = w_now;

@@ -353,6 +353,28 @@ RandomCase printed(std::vector<int> v, int n, int width_d0, bool periodic) {
   return r;
 }
 
+// A vibration started on a still floor starts at the floor's mean, rising: the floor's height
+// is continuous (it jumped to -A cos(phase) at the old phase, into the bed) and so is the
+// bed's: no disk ends below it.
+TEST(NeverStopsCases, VibrationFromAStillFloorStartsAtItsMean) {
+  Scene s = bed();
+  s.gamma = 0.0;
+  Engine e(s);
+  e.advance_to(0.3);  // landed and frozen
+  const VibrationChange c = e.request_vibration_exact(7.0, 0.9);
+  EXPECT_EQ(c.applies_from_s, e.time()) << "a still floor's change applies at once";
+  e.advance_to(e.time() + 1e-9);
+  const double a = e.floor().amplitude_m;
+  ASSERT_GT(a, 0.0);
+  EXPECT_LT(std::abs(e.floor_y(e.time())), 1e-6 * a) << "the floor jumped";
+  EXPECT_GT(e.floor_vy(e.time()), 0.99 * a * 2 * kPi * 7.0) << "it must start rising";
+  for (int k = 1; k <= 20; ++k) {
+    e.advance_to(0.3 + 0.01 * k);
+    const test::Geometry g = test::check_geometry(e);
+    EXPECT_LE(g.max_floor_penetration_m, s.floor_tolerance_m + kOverlapD0 * s.granule_diameter_m);
+  }
+}
+
 // Frictional floor-wall corners (docs/engine.md, "Frictional corners"): a disk wedged between
 // the rising floor and a side wall, each collision elastic (TC, or e0 = 0) and frictional,
 // trades spin and motion between the two contacts every 3e-9 s. Smooth TC collisions
@@ -381,7 +403,7 @@ TEST(NeverStopsCases, FrictionalCornersRunWithSmoothTcAndStopWithout) {
 //  - a ring of two disks, whose slack was just above the touching gap, and its elastic twin;
 //  - a floor fast enough to step over its contact with a disk;
 //  - a bed on a still floor (Gamma = 0) given a vibration: the floor started at the old
-//    phase, A sin(phase) above its rest position, inside the disks on it.
+//    phase, -A cos(phase) away from its rest position, inside the disks on it.
 TEST(NeverStopsCases, FloorInClustersAndVibrationFromAStillFloor) {
   const std::vector<RandomCase> cases = {
       printed({1312, 926, 30, 31, 1, 134, 1361, 1, 47, -19}, 154, 3, true),
