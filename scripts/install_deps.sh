@@ -20,7 +20,7 @@ PKGS=(
   libgtest-dev libbenchmark-dev librapidcheck-dev
   python3-matplotlib python3-numpy
   clang-format
-  catkin-tools
+  catkin-tools catkin-lint
 )
 if [[ "$1" == "--with-rviz" || "${VIBROBED_RVIZ:-0}" == "1" ]]; then
   PKGS+=(rviz xvfb xauth x11-apps netpbm)
