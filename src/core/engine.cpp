@@ -178,14 +178,40 @@ void Engine::load_states(const std::vector<DiskState>& initial) {
       intruders_.push_back(info);
     }
   }
-  for (std::size_t i = 0; i < disks_.size(); ++i)
-    for (std::size_t j = i + 1; j < disks_.size(); ++j)
-      for (double shift : {-w, 0.0, w}) {
-        if (!scene_.periodic_x && shift != 0.0) continue;
-        const Vec2 dr(disks_[j].r.x() + shift - disks_[i].r.x(), disks_[j].r.y() - disks_[i].r.y());
-        if (dr.norm() < disks_[i].radius + disks_[j].radius)
-          fail(j, "overlaps disk " + std::to_string(i));
-      }
+  // Overlaps: a sweep along x (sorted centres, partners closer than the two largest radii),
+  // not all pairs: 1e5 disks took 48 s of all-pairs checks. Reports the pair the all-pairs
+  // order would report first (smallest i, then smallest j).
+  const std::size_t n = disks_.size();
+  double r_max = 0.0;
+  for (const Disk& d : disks_) r_max = std::max(r_max, d.radius);
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::uint32_t>(k);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return disks_[a].r.x() < disks_[b].r.x() || (disks_[a].r.x() == disks_[b].r.x() && a < b);
+  });
+  std::size_t bad_i = n, bad_j = n;
+  auto check = [&](std::size_t p, std::size_t q, double shift) {
+    std::size_t i = p, j = q;
+    if (j < i) std::swap(i, j);
+    if (i > bad_i || (i == bad_i && j >= bad_j)) return;
+    const Vec2 dr(disks_[q].r.x() + shift - disks_[p].r.x(), disks_[q].r.y() - disks_[p].r.y());
+    if (dr.norm() < disks_[p].radius + disks_[q].radius) {
+      bad_i = i;
+      bad_j = j;
+    }
+  };
+  const double reach = 2.0 * r_max;
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t p = order[a];
+    const double x = disks_[p].r.x();
+    for (std::size_t b = a + 1; b < n && disks_[order[b]].r.x() - x < reach; ++b)
+      check(p, order[b], 0.0);
+    if (scene_.periodic_x) {  // partners across x = W, as images at x - W
+      for (std::size_t b = n; b-- > a + 1 && disks_[order[b]].r.x() - w - x > -reach;)
+        check(p, order[b], -w);
+    }
+  }
+  if (bad_i < n) fail(bad_j, "overlaps disk " + std::to_string(bad_i));
 }
 
 void Engine::build_lattice() {
@@ -225,6 +251,7 @@ void Engine::setup_grid() {
   big_disks_.clear();
   visit_stamp_.assign(disks_.size(), 0);
   for (Disk& d : disks_) d.box_c1 = d.box_c0 - 1;  // nothing registered
+  prefetch_ = disks_.size() * sizeof(Disk) > kPrefetchBytes;
   for (std::uint32_t i = 0; i < disks_.size(); ++i) place_in_grid(i);
   update_boundary_rows();
 }
@@ -271,12 +298,6 @@ void Engine::place_in_grid(std::uint32_t i) {
 // centre within a_j <= cell/2 of the box, so in a neighbouring cell: its 3 x 3 scan finds the
 // big disk; the big disk scans its box plus one cell around. The box moves by one column or
 // row at a box-crossing event (an edge crossing a cell line), like a granule's cell crossing.
-
-namespace {
-int floor_div(int a, int b) {
-  return a >= 0 ? a / b : -((-a + b - 1) / b);
-}
-}  // namespace
 
 void Engine::big_cells(const Disk& /*d*/, int c0, int c1, int r0, int r1, bool add,
                        std::uint32_t i) {
@@ -559,6 +580,19 @@ void Engine::predict(std::uint32_t i) {
     // trajectories' tie-breaking was fixed with.
     const int nr0 = row > 0 ? row - 1 : 0;
     const int nr1 = row + 1 < grid_.rows() ? row + 1 : row;
+    // A large bed: ask for the first disk of each cell at once. Each is a cache miss there,
+    // and the list walk below would wait for them one after another.
+    for (int dc = -1; dc <= (prefetch_ ? 1 : -2); ++dc) {
+      int nc = col + dc;
+      if (nc < 0 || nc >= cols) {
+        if (!periodic) continue;
+        nc += nc < 0 ? cols : -cols;
+      }
+      for (int nr = nr0, cell = nr0 * cols + nc; nr <= nr1; ++nr, cell += cols) {
+        const std::int32_t j = grid_.head(cell);
+        if (j != CellGrid::kNone) __builtin_prefetch(&disks_[static_cast<std::uint32_t>(j)]);
+      }
+    }
     for (int dc = -1; dc <= 1; ++dc) {
       int nc = col + dc;
       double shift = 0.0;
@@ -1079,6 +1113,11 @@ bool Engine::step(double max_time_s) {
   if (t_global <= t_disk) {
     process_global_event(t_global);
     return true;
+  }
+  if (prefetch_ &&
+      calendar_.size() > 2) {  // the next event is most likely one of the two runners-up
+    __builtin_prefetch(&disks_[calendar_.disk_at(1)]);
+    __builtin_prefetch(&disks_[calendar_.disk_at(2)]);
   }
   process_disk_event(calendar_.top());
   return true;

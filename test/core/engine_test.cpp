@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -694,4 +695,69 @@ TEST(EngineExplicitStates, RefusesOverlapAndOutOfBox) {
   EXPECT_THROW(vibrobed::Engine(s, {a, b}), vibrobed::SceneError);
   b.position_m = {5 * d0, 0.0};  // below the floor's top
   EXPECT_THROW(vibrobed::Engine(s, {a, b}), vibrobed::SceneError);
+}
+
+// The overlap check is a sweep along x (all pairs took 48 s for 1e5 disks). Oracle: all pairs,
+// every periodic image; the sweep must find an overlap exactly when the oracle does, across
+// the periodic seam too, and report the pair the all-pairs order meets first.
+TEST(EngineExplicitStates, OverlapSweepAgreesWithAllPairs) {
+  vibrobed::Scene s;
+  s.width_d0 = 6.0;
+  const double d0 = s.granule_diameter_m, m = s.granule_mass_kg, w = s.width_m();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> ux(0.0, 1.0);
+  int overlapping = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const bool periodic = trial % 2 == 0;
+    s.periodic_x = periodic;
+    std::vector<vibrobed::DiskState> disks;
+    const int n = 2 + trial % 9;
+    for (int k = 0; k < n; ++k) {
+      const double a = d0 * (k == 0 && trial % 3 == 0 ? 1.2 : 0.5);  // one bigger disk
+      const double x = periodic ? w * ux(rng) : a + (w - 2 * a) * ux(rng);
+      disks.push_back(vibrobed::test::make_disk(x, (12 + 4 * ux(rng)) * d0, a, m));
+    }
+    std::string expected;
+    for (int i = 0; i < n && expected.empty(); ++i)
+      for (int j = i + 1; j < n && expected.empty(); ++j)
+        for (double shift : {-w, 0.0, w}) {
+          if (!periodic && shift != 0.0) continue;
+          const vibrobed::Vec2 dr(disks[j].position_m.x() + shift - disks[i].position_m.x(),
+                                  disks[j].position_m.y() - disks[i].position_m.y());
+          if (dr.norm() < disks[i].radius_m + disks[j].radius_m) {
+            expected = "initial disk " + std::to_string(j) + ": overlaps disk " + std::to_string(i);
+            break;
+          }
+        }
+    std::string got;
+    try {
+      vibrobed::Engine e(s, disks);
+    } catch (const vibrobed::SceneError& err) {
+      got = err.what();
+    }
+    if (!expected.empty()) ++overlapping;
+    if (expected.empty()) {
+      EXPECT_EQ(got, "") << "trial " << trial;
+    } else {
+      EXPECT_NE(got.find(expected), std::string::npos)
+          << "trial " << trial << ": expected '" << expected << "', got '" << got << "'";
+    }
+  }
+  // Both outcomes must occur, or the comparison says nothing.
+  EXPECT_GT(overlapping, 50);
+  EXPECT_LT(overlapping, 350);
+}
+
+TEST(EngineExplicitStates, FindsAnOverlapAcrossThePeriodicSeam) {
+  vibrobed::Scene s;
+  const double d0 = s.granule_diameter_m, m = s.granule_mass_kg, w = s.width_m();
+  const vibrobed::DiskState a = vibrobed::test::make_disk(0.2 * d0, 10 * d0, 0.5 * d0, m),
+                            b = vibrobed::test::make_disk(w - 0.3 * d0, 10 * d0, 0.5 * d0, m);
+  try {
+    vibrobed::Engine e(s, {a, b});
+    ADD_FAILURE() << "the images at 0.5 d0 apart overlap";
+  } catch (const vibrobed::SceneError& err) {
+    EXPECT_NE(std::string(err.what()).find("initial disk 1: overlaps disk 0"), std::string::npos)
+        << err.what();
+  }
 }

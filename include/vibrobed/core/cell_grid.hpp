@@ -12,6 +12,11 @@
 
 namespace vibrobed {
 
+/// floor(a / b) for b > 0, in integers (column indices of periodic images).
+inline int floor_div(int a, int b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
 class CellGrid {
  public:
   static constexpr std::int32_t kNone = -1;

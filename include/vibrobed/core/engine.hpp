@@ -13,6 +13,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -289,30 +290,36 @@ class Engine {
   std::uint64_t state_hash() const;
 
  private:
-  struct Disk {
+  // The first cache line holds what a neighbour's pair check reads (r, v, t_local, radius,
+  // counter), and a disk starts a line: a check touches one line of the neighbour, not two or
+  // three (the 1e5-disk bed is memory bound; docs/performance.md, "Issue 14").
+  struct alignas(64) Disk {
     Vec2 r{0.0, 0.0}, v{0.0, 0.0};  // at t_local
-    double theta = 0.0, omega = 0.0;
     double t_local = 0.0;
-    double radius = 0.0, mass = 0.0, inertia = 0.0, inv_mass = 0.0, inv_inertia = 0.0;
-    double last_collision = -kInf;
-    std::int64_t image_x = 0;
+    double radius = 0.0;
     std::uint32_t counter = 0;
     bool big = false;  // wider than a cell: listed in the cells of its box (box_*)
     bool intruder = false;
-    std::int32_t intruder_id = -1;
     std::uint16_t law_slot = 0;  // 0: granule laws; k: laws_[k] (an intruder's)
-    int box_c0 = 0, box_c1 = -1, box_r0 = 0, box_r1 = -1;  // big: registered cells (unwrapped)
     // next event
     double ev_time = kInf;
     EventType ev_type = EventType::None;
-    std::int32_t ev_partner = -1;
-    std::uint32_t ev_partner_counter = 0;
     std::int8_t ev_aux = 0;  // wall side / crossing direction
     bool ev_repair = false;
+    std::int32_t ev_partner = -1;
+    std::uint32_t ev_partner_counter = 0;
+    std::int32_t intruder_id = -1;
+    double theta = 0.0, omega = 0.0;
+    double mass = 0.0, inertia = 0.0, inv_mass = 0.0, inv_inertia = 0.0;
+    double last_collision = -kInf;
+    std::int64_t image_x = 0;
+    int box_c0 = 0, box_c1 = -1, box_r0 = 0, box_r1 = -1;  // big: registered cells (unwrapped)
     // watchdog: events this disk took part in since wd_start_s (one 1 ms window)
     double wd_start_s = -kInf;
     std::uint64_t wd_events = 0;
   };
+  static_assert(offsetof(Disk, counter) + sizeof(std::uint32_t) <= 64,
+                "a pair check reads one cache line of the neighbour");
 
   void init_common();
   void build_lattice();
@@ -451,6 +458,11 @@ class Engine {
   int next_intruder_id_ = 0;
   double next_intruder_try_s_ = kInf;       // earliest pending insertion time
   std::vector<std::uint32_t> visit_stamp_;  // big disks seen by one prediction
+  // Disk records beyond a typical L2 cache (1-2 MiB): a neighbour's record is a cache miss,
+  // so predict() and step() prefetch (docs/performance.md, "Issue 14"). Smaller beds skip it:
+  // the prefetch loop's instructions cost them more than it saves (measured at N = 180).
+  static constexpr std::size_t kPrefetchBytes = std::size_t{2} << 20;
+  bool prefetch_ = false;
   std::uint32_t stamp_ = 0;
 
   RunStats stats_;

@@ -38,6 +38,8 @@ class BasicEventCalendar {
     }
   }
   std::uint32_t top() const { return heap_[0].disk; }
+  /// The disk at heap position k (k < size()): 1 and 2 hold the runners-up (prefetching).
+  std::uint32_t disk_at(std::size_t k) const { return heap_[k].disk; }
   double top_time() const { return heap_[0].t; }
   double time_of(std::uint32_t disk) const { return heap_[pos_[disk]].t; }
   std::size_t size() const { return heap_.size(); }
