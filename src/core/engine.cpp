@@ -240,6 +240,18 @@ void Engine::build_lattice() {
     d.inv_mass = 1.0 / m;
     d.inv_inertia = 1.0 / d.inertia;
   }
+  if (!large_bed(disks_.size())) return;
+  // The same disks (positions and velocities as drawn above), numbered column by column:
+  // row order put a disk's neighbours above and below it W / spacing records away, a cache
+  // miss each (measured at N = 1e5: 9 % per event; docs/performance.md).
+  std::vector<std::uint32_t> site(disks_.size());
+  for (std::size_t k = 0; k < site.size(); ++k) site[k] = static_cast<std::uint32_t>(k);
+  std::stable_sort(site.begin(), site.end(), [cols](std::uint32_t p, std::uint32_t q) {
+    return static_cast<int>(p) % cols < static_cast<int>(q) % cols;
+  });
+  std::vector<Disk> by_column(disks_.size());
+  for (std::size_t k = 0; k < site.size(); ++k) by_column[k] = disks_[site[k]];
+  disks_.swap(by_column);
 }
 
 void Engine::setup_grid() {
@@ -251,7 +263,7 @@ void Engine::setup_grid() {
   big_disks_.clear();
   visit_stamp_.assign(disks_.size(), 0);
   for (Disk& d : disks_) d.box_c1 = d.box_c0 - 1;  // nothing registered
-  prefetch_ = disks_.size() * sizeof(Disk) > kPrefetchBytes;
+  prefetch_ = large_bed(disks_.size());
   for (std::uint32_t i = 0; i < disks_.size(); ++i) place_in_grid(i);
   update_boundary_rows();
 }
@@ -582,7 +594,7 @@ void Engine::predict(std::uint32_t i) {
     const int nr1 = row + 1 < grid_.rows() ? row + 1 : row;
     // A large bed: ask for the first disk of each cell at once. Each is a cache miss there,
     // and the list walk below would wait for them one after another.
-    for (int dc = -1; dc <= (prefetch_ ? 1 : -2); ++dc) {
+    for (int dc = -1; prefetch_ && dc <= 1; ++dc) {
       int nc = col + dc;
       if (nc < 0 || nc >= cols) {
         if (!periodic) continue;
