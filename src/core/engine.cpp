@@ -240,18 +240,6 @@ void Engine::build_lattice() {
     d.inv_mass = 1.0 / m;
     d.inv_inertia = 1.0 / d.inertia;
   }
-  if (!large_bed(disks_.size())) return;
-  // The same disks (positions and velocities as drawn above), numbered column by column:
-  // row order put a disk's neighbours above and below it W / spacing records away, a cache
-  // miss each (measured at N = 1e5: 9 % per event; docs/performance.md).
-  std::vector<std::uint32_t> site(disks_.size());
-  for (std::size_t k = 0; k < site.size(); ++k) site[k] = static_cast<std::uint32_t>(k);
-  std::stable_sort(site.begin(), site.end(), [cols](std::uint32_t p, std::uint32_t q) {
-    return static_cast<int>(p) % cols < static_cast<int>(q) % cols;
-  });
-  std::vector<Disk> by_column(disks_.size());
-  for (std::size_t k = 0; k < site.size(); ++k) by_column[k] = disks_[site[k]];
-  disks_.swap(by_column);
 }
 
 void Engine::setup_grid() {

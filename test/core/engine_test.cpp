@@ -761,39 +761,3 @@ TEST(EngineExplicitStates, FindsAnOverlapAcrossThePeriodicSeam) {
         << err.what();
   }
 }
-
-// A large bed's lattice is numbered column by column (memory locality, docs/performance.md).
-// That must be a relabelling only: the same bed started from the same states in row order
-// (explicit states keep their order) ends in the same states, bit for bit, after its landing.
-TEST(EngineLargeBed, ColumnNumberingIsARelabelling) {
-  vibrobed::Scene s;
-  s.intruders.clear();
-  s.num_granules = 12000;  // 2.3 MiB of disk records: a large bed
-  s.width_d0 = 2000.0;
-  vibrobed::Engine by_column(s);
-  std::vector<vibrobed::DiskState> states = by_column.snapshot();
-  auto row_order = [](const vibrobed::DiskState& a, const vibrobed::DiskState& b) {
-    return a.position_m.y() < b.position_m.y() ||
-           (a.position_m.y() == b.position_m.y() && a.position_m.x() < b.position_m.x());
-  };
-  // Column order: the first disks are the first column's, not the bottom row's.
-  ASSERT_GT(states.size(), 2u);
-  EXPECT_EQ(states[0].position_m.x(), states[1].position_m.x());
-  EXPECT_LT(states[0].position_m.y(), states[1].position_m.y());
-  std::sort(states.begin(), states.end(), row_order);
-  vibrobed::Engine by_row(s, states);
-  by_column.advance_to(0.15);  // the lattice lands at about 0.05 s
-  by_row.advance_to(0.15);
-  EXPECT_EQ(by_column.stats().events.total(), by_row.stats().events.total());
-  EXPECT_GT(by_column.stats().events.pair, 100000u);
-  std::vector<vibrobed::DiskState> a = by_column.snapshot(), b = by_row.snapshot();
-  std::sort(a.begin(), a.end(), row_order);
-  std::sort(b.begin(), b.end(), row_order);
-  ASSERT_EQ(a.size(), b.size());
-  std::size_t differ = 0;
-  for (std::size_t k = 0; k < a.size(); ++k)
-    if (a[k].position_m != b[k].position_m || a[k].velocity_mps != b[k].velocity_mps ||
-        a[k].omega_radps != b[k].omega_radps)
-      ++differ;
-  EXPECT_EQ(differ, 0u) << "of " << a.size() << " disks";
-}
