@@ -188,6 +188,10 @@ function(vibrobed_add_benchmarks)
     add_executable(vibrobed_bench ${sources})
     target_link_libraries(vibrobed_bench vibrobed_scene vibrobed_core benchmark::benchmark)
   endif()
+  # The engine alone, for callgrind, perf and alternating timings (docs/performance.md).
+  add_executable(vibrobed_engine_speed bench/speed/engine_speed.cpp)
+  target_link_libraries(vibrobed_engine_speed vibrobed_core CLI11::CLI11)
+  target_compile_options(vibrobed_engine_speed PRIVATE ${VIBROBED_WARNINGS})
 endfunction()
 
 if(VIBROBED_WITH_ROS AND CATKIN_ENABLE_TESTING)

@@ -703,5 +703,33 @@ TEST(ExtremesConvergence, HalvingToleranceAndTcChangesTemperatureWithinItsError)
   EXPECT_LE(std::abs(tc.mean - ref.mean), 3.0 * std::hypot(ref.se, tc.se));
 }
 
+// A bed with more than 2 MiB of disk records prefetches neighbours (engine.cpp): the only
+// scenes that run that code. Through the landing, periodic and between side walls, nothing
+// overlaps or crosses a boundary and the energy books balance. (The sanitizer run,
+// scripts/sanitize.sh, runs this test too: the prefetches stay inside their arrays.)
+TEST(ExtremesLargeBed, PrefetchingBedsLandCleanly) {
+  for (const bool periodic : {true, false}) {
+    Scene s;
+    s.intruders.clear();
+    s.num_granules = 12000;
+    s.width_d0 = 2000.0;
+    s.periodic_x = periodic;
+    Engine e(s);
+    const double d0 = s.granule_diameter_m;
+    Geometry worst;
+    for (const double t : {0.06, 0.1}) {  // the lattice lands at about 0.05 s
+      e.advance_to(t);
+      worst.merge(check_geometry(e));
+    }
+    EXPECT_GT(e.stats().events.pair, 50000u) << (periodic ? "periodic" : "walls");
+    EXPECT_TRUE(worst.finite);
+    EXPECT_LE(worst.max_overlap_m, 1e-9 * d0) << (periodic ? "periodic" : "walls");
+    EXPECT_LE(worst.max_floor_penetration_m, 1e-9 * d0);
+    EXPECT_LE(worst.max_wall_penetration_m, 1e-9 * d0);
+    const double e_scale = e.kinetic_energy_J() + std::abs(e.potential_energy_J());
+    EXPECT_LE(std::abs(e.energy_balance_error_J()), 1e-9 * e_scale);
+  }
+}
+
 }  // namespace
 }  // namespace vibrobed
