@@ -90,7 +90,7 @@ void Engine::for_each_touching(std::uint32_t i, F&& f) const {
   auto cell_column = [&](int c, int r0, int r1) {
     double shift = 0.0;
     if (periodic) {
-      const int w = floor_div(c, cols);  // integer: a double division cost 2 % of all work
+      const int w = floor_div(c, cols);  // in integers: no double division per column
       c -= w * cols;
       shift = w * width_;
     } else if (c < 0 || c >= cols) {
