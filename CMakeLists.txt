@@ -70,6 +70,10 @@ set(VIBROBED_INCLUDE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # --- ROS-free core: the engine and the analysis math (Eigen + standard library only) ---
 file(GLOB VIBROBED_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/analysis/*.cpp)
 add_library(vibrobed_core ${VIBROBED_CORE_SOURCES})
+# The batched pair check vectorises only without errno and trap semantics (neither changes a
+# value); no fused multiply-adds, so its bits are the one-pair check's (pair_batch.cpp).
+set_source_files_properties(src/core/pair_batch.cpp PROPERTIES
+  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 target_include_directories(vibrobed_core PUBLIC ${VIBROBED_INCLUDE})
 target_link_libraries(vibrobed_core PUBLIC Eigen3::Eigen)
 target_compile_options(vibrobed_core PRIVATE ${VIBROBED_WARNINGS})

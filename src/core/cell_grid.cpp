@@ -17,6 +17,8 @@ void CellGrid::reset(std::size_t n, double width_m, double min_cell_m, double y_
   rows_ = std::max(1, static_cast<int>(std::ceil((y_top_m - y_bottom_m) / cell_m_)));
   periodic_ = periodic_x;
   head_.assign(static_cast<std::size_t>(cols_) * rows_, kNone);
+  count_.assign(static_cast<std::size_t>(cols_) * rows_, 0);
+  max_count_ = 0;
   next_.assign(n, kNone);
   prev_.assign(n, kNone);
   cell_of_.assign(n, kNone);
@@ -49,6 +51,7 @@ void CellGrid::insert(std::int32_t d, int c) {
   next_[d] = head_[c];
   if (head_[c] != kNone) prev_[head_[c]] = d;
   head_[c] = d;
+  if (++count_[c] > max_count_) max_count_ = count_[c];
 }
 
 void CellGrid::remove(std::int32_t d) {
@@ -62,6 +65,7 @@ void CellGrid::remove(std::int32_t d) {
   if (next_[d] != kNone) prev_[next_[d]] = prev_[d];
   next_[d] = prev_[d] = kNone;
   cell_of_[d] = kNone;
+  --count_[c];
 }
 
 }  // namespace vibrobed

@@ -551,6 +551,38 @@ const ContactLaw& Engine::wall_law(const Disk& a) const {
   }
 }
 
+// The scans copy each candidate's ballistic state into batch_ and check them side by side
+// (pair_batch.hpp); the earliest time wins, ties to the first found, as one by one. The
+// count is the caller's local (a member would be re-read after every store to the batch).
+[[gnu::always_inline]] inline void Engine::batch_add(std::uint32_t j, double shift_x, int& n) {
+  const Disk& dj = disks_[j];
+  batch_.rx[n] = dj.r.x();
+  batch_.ry[n] = dj.r.y();
+  batch_.vx[n] = dj.v.x();
+  batch_.vy[n] = dj.v.y();
+  batch_.t_local[n] = dj.t_local;
+  batch_.radius[n] = dj.radius;
+  batch_.shift_x[n] = shift_x;
+  batch_.disk[n] = j;
+  ++n;
+}
+
+void Engine::batch_flush(int n, const PairProbe& probe, Disk& di) {
+  if (n == 0) return;
+  batch_.size = n;
+  pair_batch_times(probe, batch_);
+  for (int k = 0; k < n; ++k) {
+    if (batch_.time[k] < di.ev_time) {
+      const std::uint32_t j = batch_.disk[k];
+      di.ev_time = batch_.time[k];
+      di.ev_type = EventType::Pair;
+      di.ev_partner = static_cast<std::int32_t>(j);
+      di.ev_partner_counter = disks_[j].counter;
+      di.ev_repair = batch_.overlap[k] != 0.0;
+    }
+  }
+}
+
 void Engine::predict(std::uint32_t i) {
   Disk& d = disks_[i];
   d.ev_time = kInf;
@@ -580,48 +612,73 @@ void Engine::predict(std::uint32_t i) {
     // trajectories' tie-breaking was fixed with.
     const int nr0 = row > 0 ? row - 1 : 0;
     const int nr1 = row + 1 < grid_.rows() ? row + 1 : row;
-    // A large bed: ask for the first disk of each cell at once. Each is a cache miss there,
-    // and the list walk below would wait for them one after another.
-    for (int dc = -1; prefetch_ && dc <= 1; ++dc) {
-      int nc = col + dc;
-      if (nc < 0 || nc >= cols) {
-        if (!periodic) continue;
-        nc += nc < 0 ? cols : -cols;
+    const PairProbe probe{now_, g_, r.x(), r.y(), v.x(), v.y(), d.radius};
+    // The 3 x 3 cells, in the scan order (column, then row) with their periodic x shifts.
+    auto for_each_cell = [&](auto&& visit) {
+      for (int dc = -1; dc <= 1; ++dc) {
+        int nc = col + dc;
+        double shift = 0.0;
+        if (nc < 0) {
+          if (!periodic) continue;
+          nc += cols;
+          shift = -width_;
+        } else if (nc >= cols) {
+          if (!periodic) continue;
+          nc -= cols;
+          shift = width_;
+        }
+        for (int nr = nr0, cell = nr0 * cols + nc; nr <= nr1; ++nr, cell += cols)
+          visit(cell, shift);
       }
-      for (int nr = nr0, cell = nr0 * cols + nc; nr <= nr1; ++nr, cell += cols) {
-        const std::int32_t j = grid_.head(cell);
-        if (j != CellGrid::kNone) __builtin_prefetch(&disks_[static_cast<std::uint32_t>(j)]);
-      }
+    };
+    // The scan's inner loop checks no batch capacity: a scan that might not fit one batch
+    // goes in parts. Its bound: 9 cells of the most disks a cell has held, and each big disk
+    // once (the stamps) with its 3 periodic images; where that is too many, the cells' counts.
+    const int big_here = any_big ? 3 * static_cast<int>(big_disks_.size()) : 0;
+    int most = 9 * grid_.max_count() + big_here;
+    if (most > PairBatch::kCapacity || prefetch_) {
+      most = big_here;
+      for_each_cell([&](int cell, double) {
+        most += grid_.count(cell);
+        // A large bed: the first disk of each cell asked for at once. Each is a cache miss
+        // there, and the list walk would wait for them one after another.
+        if (prefetch_) {
+          const std::int32_t j = grid_.head(cell);
+          if (j != CellGrid::kNone) __builtin_prefetch(&disks_[static_cast<std::uint32_t>(j)]);
+        }
+      });
     }
-    for (int dc = -1; dc <= 1; ++dc) {
-      int nc = col + dc;
-      double shift = 0.0;
-      if (nc < 0) {
-        if (!periodic) continue;
-        nc += cols;
-        shift = -width_;
-      } else if (nc >= cols) {
-        if (!periodic) continue;
-        nc -= cols;
-        shift = width_;
-      }
-      for (int nr = nr0, cell = nr0 * cols + nc; nr <= nr1; ++nr, cell += cols) {
+    int n = 0;  // candidates in batch_
+    auto scan = [&](auto&& add_candidate) {
+      for_each_cell([&](int cell, double shift) {
         for (std::int32_t j = grid_.head(cell); j != CellGrid::kNone; j = grid_.next(j)) {
           if (static_cast<std::uint32_t>(j) != i)
-            consider_pair(i, static_cast<std::uint32_t>(j), r, v, shift, d);
+            add_candidate(static_cast<std::uint32_t>(j), shift);
         }
-        if (!any_big) continue;
+        if (!any_big) return;
         for (std::uint32_t j : grid_.big(cell)) {
           if (visit_stamp_[j] == stamp_) continue;  // seen in another cell of its box
           visit_stamp_[j] = stamp_;
           if (periodic) {
-            for (double s : {-width_, 0.0, width_}) consider_pair(i, j, r, v, s, d);
+            for (double s : {-width_, 0.0, width_}) add_candidate(j, s);
           } else {
-            consider_pair(i, j, r, v, 0.0, d);
+            add_candidate(j, 0.0);
           }
         }
-      }
+      });
+    };
+    if (__builtin_expect(most <= PairBatch::kCapacity, 1)) {
+      scan([&](std::uint32_t j, double shift) { batch_add(j, shift, n); });
+    } else {
+      scan([&](std::uint32_t j, double shift) {
+        if (n == PairBatch::kCapacity) {
+          batch_flush(n, probe, d);
+          n = 0;
+        }
+        batch_add(j, shift, n);
+      });
     }
+    batch_flush(n, probe, d);  // before the crossings: the same order of comparisons as one by one
     // Cell crossings. Direction decides the boundary, so a disk just moved into a cell never
     // re-crosses the boundary it came through.
     auto crossing = [&](double tau, std::int8_t dir) {

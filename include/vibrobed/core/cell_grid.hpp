@@ -49,6 +49,10 @@ class CellGrid {
   std::int32_t head(int cell) const { return head_[cell]; }
   std::int32_t next(std::int32_t disk) const { return next_[disk]; }
   int cell_of(std::int32_t disk) const { return cell_of_[disk]; }
+  /// Disks listed in `cell` (big disks not counted).
+  int count(int cell) const { return count_[cell]; }
+  /// The most disks any cell has listed since reset (an upper bound of every count).
+  int max_count() const { return max_count_; }
 
   /// Big disks overlapping `cell` (unordered).
   const std::vector<std::uint32_t>& big(int cell) const { return big_[cell]; }
@@ -56,10 +60,10 @@ class CellGrid {
   void remove_big(std::uint32_t disk, int cell);
 
  private:
-  int cols_ = 0, rows_ = 0;
+  int cols_ = 0, rows_ = 0, max_count_ = 0;
   double cell_m_ = 0.0, y_bottom_ = 0.0, width_ = 0.0, x_left_ = 0.0;
   bool periodic_ = false;
-  std::vector<std::int32_t> head_, next_, prev_, cell_of_;
+  std::vector<std::int32_t> head_, next_, prev_, cell_of_, count_;
   std::vector<std::vector<std::uint32_t>> big_;
 };
 

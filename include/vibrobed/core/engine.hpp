@@ -26,6 +26,7 @@
 #include "vibrobed/core/collision_law.hpp"
 #include "vibrobed/core/event_calendar.hpp"
 #include "vibrobed/core/floor_motion.hpp"
+#include "vibrobed/core/pair_batch.hpp"
 #include "vibrobed/core/scene.hpp"
 #include "vibrobed/core/types.hpp"
 
@@ -348,6 +349,8 @@ class Engine {
   void predict(std::uint32_t i);
   void consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& ri, const Vec2& vi,
                      double shift_x, Disk& di);
+  void batch_add(std::uint32_t j, double shift_x, int& n);
+  void batch_flush(int n, const PairProbe& probe, Disk& di);
   void process_disk_event(std::uint32_t i);
   bool process_disk_event_body(std::uint32_t i, EventRecord* rec);  // false: stale
   void collide_pair(std::uint32_t i, std::uint32_t j, EventRecord* rec);
@@ -465,6 +468,7 @@ class Engine {
   static bool large_bed(std::size_t num_disks) { return num_disks * sizeof(Disk) > kLargeBedBytes; }
   bool prefetch_ = false;
   std::uint32_t stamp_ = 0;
+  PairBatch batch_;  // one prediction's scan (predict)
 
   RunStats stats_;
   std::function<void(const EventRecord&)> observer_;
