@@ -571,15 +571,21 @@ void Engine::batch_flush(int n, const PairProbe& probe, Disk& di) {
   if (n == 0) return;
   batch_.size = n;
   pair_batch_times(probe, batch_);
+  // The earliest, ties to the first: selects, not branches (a new minimum is unpredictable).
+  double best_t = di.ev_time;
+  int best = -1;
   for (int k = 0; k < n; ++k) {
-    if (batch_.time[k] < di.ev_time) {
-      const std::uint32_t j = batch_.disk[k];
-      di.ev_time = batch_.time[k];
-      di.ev_type = EventType::Pair;
-      di.ev_partner = static_cast<std::int32_t>(j);
-      di.ev_partner_counter = disks_[j].counter;
-      di.ev_repair = batch_.overlap[k] != 0.0;
-    }
+    const bool earlier = batch_.time[k] < best_t;
+    best = earlier ? k : best;
+    best_t = earlier ? batch_.time[k] : best_t;
+  }
+  if (best >= 0) {
+    const std::uint32_t j = batch_.disk[best];
+    di.ev_time = best_t;
+    di.ev_type = EventType::Pair;
+    di.ev_partner = static_cast<std::int32_t>(j);
+    di.ev_partner_counter = disks_[j].counter;
+    di.ev_repair = batch_.overlap[best] != 0.0;
   }
 }
 

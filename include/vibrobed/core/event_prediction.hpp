@@ -1,8 +1,8 @@
-// Event prediction for ballistic disks: all disks feel the same gravity, so a pair's relative
-// motion is linear and its contact time is a quadratic's root; a disk's height is a parabola,
-// so ceiling and cell-row crossings are quadratics too; x is linear. Every function returns
-// the time from now [s] (>= 0), or kInf when the event never happens.
-// The vibrated floor (a sinusoid against a parabola) is in floor_root_finder.hpp.
+// Event prediction for ballistic disks (inline: every prediction calls them): all disks feel the
+// same gravity, so a pair's relative motion is linear and its contact time is a quadratic's root; a
+// disk's height is a parabola, so ceiling and cell-row crossings are quadratics too; x is linear.
+// Every function returns the time from now [s] (>= 0), or kInf when the event never happens. The
+// vibrated floor (a sinusoid against a parabola) is in floor_root_finder.hpp.
 #pragma once
 
 #include <cmath>
@@ -44,13 +44,34 @@ inline double pair_contact_time(const Vec2& dr, const Vec2& dv, double sigma,
 
 /// y(tau) = y0 + vy tau - g tau^2 / 2 (g >= 0). Earliest tau > 0 at which y rises through
 /// `level` (level above y0, moving up). kInf when it never reaches the level.
-double parabola_rise_time(double y0, double vy, double g, double level);
+inline double parabola_rise_time(double y0, double vy, double g, double level) {
+  const double dy = level - y0;
+  if (dy <= 0.0) return vy > 0.0 ? 0.0 : kInf;
+  if (vy <= 0.0) return kInf;
+  const double disc = vy * vy - 2.0 * g * dy;
+  if (disc < 0.0) return kInf;               // apex below the level
+  return 2.0 * dy / (vy + std::sqrt(disc));  // smaller root, cancellation-free
+}
 
 /// The time at which y(tau) falls through `level` (the later root of y(tau) = level), or
 /// kInf when it never does (g = 0 and vy > 0). At or below the level and moving down (a disk
 /// that round-off left just below its cell's bottom): 0, cross now. Below the level and
 /// rising: the fall after reaching it, or kInf when it never reaches the level.
-double parabola_fall_time(double y0, double vy, double g, double level);
+inline double parabola_fall_time(double y0, double vy, double g, double level) {
+  const double dy = level - y0;  // negative when above the level
+  if (g <= 0.0) {
+    if (vy >= 0.0) return kInf;
+    return dy >= 0.0 ? 0.0 : dy / vy;
+  }
+  if (dy >= 0.0 && vy <= 0.0) return 0.0;  // at or below the level, moving down: crossing now
+  const double disc = vy * vy - 2.0 * g * dy;
+  if (disc < 0.0) return kInf;  // below the level, rising, and never reaches it
+  const double s = std::sqrt(disc);
+  // Larger root (vy + s) / g, written without cancellation when vy < 0.
+  const double tau = vy >= 0.0 ? (vy + s) / g : -2.0 * dy / (s - vy);
+  if (dy > 0.0 && !(tau > 0.0)) return kInf;
+  return tau > 0.0 ? tau : 0.0;
+}
 
 /// Linear motion x(tau) = x0 + vx tau: time until x reaches `level`, for a level ahead in
 /// the direction of vx; 0 when x is already at or past the level in that direction (round-off
