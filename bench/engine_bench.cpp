@@ -172,10 +172,10 @@ void BM_Intruders(benchmark::State& state) {
 }
 // The calendar alone, with the engine's pattern: take the top, reschedule it a little later,
 // and reschedule two neighbours (a pair event's partner and a stale entry); N disks.
-template <unsigned A>
+template <class Calendar>
 void BM_Calendar(benchmark::State& state) {
   const auto n = static_cast<std::uint32_t>(state.range(0));
-  vibrobed::BasicEventCalendar<A> cal;
+  Calendar cal;
   cal.reset(n);
   std::uint64_t x = 88172645463325252ull;
   auto next = [&x] {  // xorshift64: cheap and deterministic
@@ -200,9 +200,10 @@ void BM_Calendar(benchmark::State& state) {
   state.counters["ns_per_update"] = benchmark::Counter(
       static_cast<double>(updates), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK_TEMPLATE(BM_Calendar, 2)->Arg(180)->Arg(2400)->Arg(100000);
-BENCHMARK_TEMPLATE(BM_Calendar, 4)->Arg(180)->Arg(2400)->Arg(100000);
-BENCHMARK_TEMPLATE(BM_Calendar, 8)->Arg(180)->Arg(2400)->Arg(100000);
+BENCHMARK_TEMPLATE(BM_Calendar, vibrobed::BasicEventCalendar<2>)->Arg(180)->Arg(2400)->Arg(100000);
+BENCHMARK_TEMPLATE(BM_Calendar, vibrobed::BasicEventCalendar<4>)->Arg(180)->Arg(2400)->Arg(100000);
+BENCHMARK_TEMPLATE(BM_Calendar, vibrobed::BasicEventCalendar<8>)->Arg(180)->Arg(2400)->Arg(100000);
+BENCHMARK_TEMPLATE(BM_Calendar, vibrobed::TournamentCalendar)->Arg(180)->Arg(2400)->Arg(100000);
 
 BENCHMARK(BM_Intruders)
     ->Arg(0)

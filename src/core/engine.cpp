@@ -113,7 +113,10 @@ void Engine::init_common() {
 }
 
 void Engine::finish_setup() {
-  calendar_.reset(disks_.size());
+  // The tournament tree wins until its nodes leave the cache; the heap's early exits win in
+  // large beds (docs/performance.md, "Issue 14").
+  calendar_.reset(disks_.size(),
+                  large_bed(disks_.size()) ? EventCalendar::Kind::Heap : EventCalendar::Kind::Tree);
   setup_grid();
   watchdog_limit_ = scene_.max_events_per_disk_per_ms;
   energy0_J_ = kinetic_energy_J() + potential_energy_J();

@@ -53,24 +53,27 @@ TEST(EventCalendar, ResetHoldsEveryDiskAtInfinityInIndexOrder) {
 
 TEST(EventCalendar, TopMatchesBruteForceAfterRandomUpdates) {
   Rng rng(99);
-  for (const std::size_t n : {1u, 2u, 3u, 17u, 1000u}) {
-    EventCalendar cal;
-    cal.reset(n);
-    std::vector<double> times(n, kInf);
-    int failures = 0;
-    for (int k = 0; k < 50000 && failures < 5; ++k) {
-      const auto disk = static_cast<std::uint32_t>(rng.integer(0, static_cast<int>(n) - 1));
-      const double t = random_time(rng, 0.0);
-      cal.update(disk, t);
-      times[disk] = t;
-      const auto want = brute_top(times);
-      if (cal.top() != want.second || cal.top_time() != want.first || cal.time_of(disk) != t) {
-        ++failures;
-        ADD_FAILURE() << "n = " << n << ", update " << k << ": top " << cal.top() << " at "
-                      << cal.top_time() << ", want " << want.second << " at " << want.first;
+  for (const auto kind : {EventCalendar::Kind::Tree, EventCalendar::Kind::Heap})
+    for (const std::size_t n : {1u, 2u, 3u, 17u, 1000u}) {
+      EventCalendar cal;
+      cal.reset(n, kind);
+      ASSERT_EQ(cal.kind(), kind);
+      std::vector<double> times(n, kInf);
+      int failures = 0;
+      for (int k = 0; k < 50000 && failures < 5; ++k) {
+        const auto disk = static_cast<std::uint32_t>(rng.integer(0, static_cast<int>(n) - 1));
+        const double t = random_time(rng, 0.0);
+        cal.update(disk, t);
+        times[disk] = t;
+        const auto want = brute_top(times);
+        if (cal.top() != want.second || cal.top_time() != want.first || cal.time_of(disk) != t) {
+          ++failures;
+          ADD_FAILURE() << (kind == EventCalendar::Kind::Tree ? "tree" : "heap") << ", n = " << n
+                        << ", update " << k << ": top " << cal.top() << " at " << cal.top_time()
+                        << ", want " << want.second << " at " << want.first;
+        }
       }
     }
-  }
 }
 
 TEST(EventCalendar, ProcessingOrderIsTheSortedOrder) {
@@ -131,11 +134,10 @@ TEST(EventCalendar, ProcessingOrderIsTheSortedOrder) {
 
 // Every arity pops the same sequence (the order is the total order (time, disk)), so the
 // arity is a speed knob only: the engine's trajectories do not depend on it.
-template <unsigned A>
-std::vector<std::pair<double, std::uint32_t>> pops(std::uint64_t seed) {
+template <class Calendar>
+std::vector<std::pair<double, std::uint32_t>> pops(std::uint64_t seed, std::size_t n = 500) {
   Rng rng(seed);
-  const std::size_t n = 500;
-  BasicEventCalendar<A> cal;
+  Calendar cal;
   cal.reset(n);
   for (std::uint32_t i = 0; i < n; ++i) cal.update(i, random_time(rng, 0.0));
   std::vector<std::pair<double, std::uint32_t>> out;
@@ -151,10 +153,21 @@ std::vector<std::pair<double, std::uint32_t>> pops(std::uint64_t seed) {
 }
 
 TEST(EventCalendar, EveryArityPopsTheSameSequence) {
-  const auto binary = pops<2>(7);
-  EXPECT_EQ(pops<3>(7), binary);
-  EXPECT_EQ(pops<4>(7), binary);
-  EXPECT_EQ(pops<8>(7), binary);
+  const auto binary = pops<BasicEventCalendar<2>>(7);
+  EXPECT_EQ(pops<BasicEventCalendar<3>>(7), binary);
+  EXPECT_EQ(pops<BasicEventCalendar<4>>(7), binary);
+  EXPECT_EQ(pops<BasicEventCalendar<8>>(7), binary);
+}
+
+// The tournament tree (the engine's calendar) pops the heap's sequence, ties and infinite
+// times included, for sizes at, below and just above a power of two (padding leaves).
+TEST(EventCalendar, TheTournamentTreePopsTheHeapsSequence) {
+  for (const std::size_t n : {1u, 2u, 3u, 255u, 256u, 257u, 500u}) {
+    for (std::uint64_t seed : {7u, 8u}) {
+      EXPECT_EQ(pops<TournamentCalendar>(seed, n), pops<BasicEventCalendar<2>>(seed, n))
+          << "n = " << n << ", seed " << seed;
+    }
+  }
 }
 
 }  // namespace

@@ -1,10 +1,12 @@
-// The event calendar: an indexed d-ary min-heap holding exactly one entry per disk, its next
-// predicted event time. Updating a disk's time is O(log N); stale entries are not deleted but
-// detected by collision counters when they come up (see engine.cpp).
-// Ties are broken by disk index, so the processing order is deterministic and does not depend
-// on the arity: every arity pops the same sequence (tested), the engine's trajectories are bit
-// for bit the same. Entries hold their time next to the disk id, so a sift compares without a
-// second memory access. Arity 2 won the measurement (docs/performance.md, callgrind).
+// The event calendar: one entry per disk, its next predicted event time; updating a disk's
+// time is O(log N); stale entries are not deleted but detected by collision counters when they
+// come up (see engine.cpp). Two implementations with one order, (time, disk): ties are broken
+// by disk index, so the processing order is deterministic and the same for both (tested), and
+// the engine's trajectories are bit for bit the same with either.
+// - BasicEventCalendar<Arity>: an indexed d-ary min-heap. Entries hold their time next to the
+//   disk id, so a sift compares without a second memory access. Arity 2 won among the heaps.
+// - TournamentCalendar: a tournament tree.
+// EventCalendar is the engine's: either, chosen by the bed's size.
 #pragma once
 
 #include <cstdint>
@@ -88,7 +90,89 @@ class BasicEventCalendar {
   std::vector<std::uint32_t> pos_;  // heap position of each disk
 };
 
-/// The engine's calendar.
-using EventCalendar = BasicEventCalendar<2>;
+/// The same calendar as a tournament tree: disk i is leaf L + i of a complete binary tree
+/// (L the power of two at or above N), and every inner node holds the earlier of its two
+/// children, (time, disk) by value. An update replays the matches on the leaf's path to the
+/// root: always log2 L of them, each a select rather than a branch, where a heap's sift stops
+/// at an unpredictable level. A tie goes to the left child, whose disks all have smaller
+/// indices, so the order is the heap's (time, disk) order and the pop sequence is the same
+/// (tested): the engine's trajectories do not depend on which calendar it uses.
+class TournamentCalendar {
+ public:
+  void reset(std::size_t num_disks) {
+    size_ = num_disks;
+    leaves_ = 1;
+    while (leaves_ < num_disks) leaves_ *= 2;
+    node_.assign(2 * leaves_, Entry{std::numeric_limits<double>::infinity(), 0});
+    for (std::size_t k = 0; k < leaves_; ++k)
+      node_[leaves_ + k].disk = static_cast<std::uint32_t>(k);  // padding leaves lose ties
+    for (std::size_t p = leaves_ - 1; p >= 1; --p) node_[p] = node_[2 * p];
+  }
+  /// Sets disk i's next event time (kInf: none) and replays its matches.
+  void update(std::uint32_t disk, double time_s) {
+    std::size_t p = leaves_ + disk;
+    node_[p].t = time_s;
+    while (p > 1) {
+      const std::size_t left = p & ~std::size_t{1};
+      const std::size_t winner = left + (node_[left + 1].t < node_[left].t ? 1 : 0);
+      p >>= 1;
+      node_[p] = node_[winner];
+    }
+  }
+  std::uint32_t top() const { return node_[1].disk; }
+  /// The winner of the root's two halves (k = 1, 2): one is the top, the other the earliest
+  /// disk of the other half, likely next soon (prefetching).
+  std::uint32_t disk_at(std::size_t k) const { return node_[1 + k].disk; }
+  double top_time() const { return node_[1].t; }
+  double time_of(std::uint32_t disk) const { return node_[leaves_ + disk].t; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+
+ private:
+  struct Entry {
+    double t;
+    std::uint32_t disk;
+  };
+  std::size_t size_ = 0, leaves_ = 1;
+  std::vector<Entry> node_ = std::vector<Entry>(2);  // node 1 is the root; leaves from leaves_
+};
+
+/// The engine's calendar: the tournament tree, or the binary heap in beds too large for the
+/// tree's nodes to stay in cache (the engine chooses; docs/performance.md, "Issue 14": the
+/// tree is 3-6 % faster per event at N = 180-9600 and 20 % slower at N = 1e5). Both pop the
+/// same sequence, so the choice changes no trajectory.
+class EventCalendar {
+ public:
+  enum class Kind { Tree, Heap };
+  void reset(std::size_t num_disks, Kind kind = Kind::Tree) {
+    tree_ = kind == Kind::Tree;
+    tournament_.reset(tree_ ? num_disks : 0);
+    heap_.reset(tree_ ? 0 : num_disks);
+  }
+  Kind kind() const { return tree_ ? Kind::Tree : Kind::Heap; }
+  void update(std::uint32_t disk, double time_s) {
+    if (tree_) {
+      tournament_.update(disk, time_s);
+    } else {
+      heap_.update(disk, time_s);
+    }
+  }
+  std::uint32_t top() const { return tree_ ? tournament_.top() : heap_.top(); }
+  /// k = 1, 2: disks likely to be next soon (prefetching).
+  std::uint32_t disk_at(std::size_t k) const {
+    return tree_ ? tournament_.disk_at(k) : heap_.disk_at(k);
+  }
+  double top_time() const { return tree_ ? tournament_.top_time() : heap_.top_time(); }
+  double time_of(std::uint32_t disk) const {
+    return tree_ ? tournament_.time_of(disk) : heap_.time_of(disk);
+  }
+  std::size_t size() const { return tree_ ? tournament_.size() : heap_.size(); }
+  bool empty() const { return size() == 0; }
+
+ private:
+  bool tree_ = true;
+  TournamentCalendar tournament_;
+  BasicEventCalendar<2> heap_;
+};
 
 }  // namespace vibrobed
