@@ -113,8 +113,8 @@ void Engine::init_common() {
 }
 
 void Engine::finish_setup() {
-  // The tournament tree wins until its nodes leave the cache; the heap's early exits win in
-  // large beds (docs/performance.md, "Issue 14").
+  // The tournament tree wins until its nodes leave the cache; in large beds the heap stays
+  // (docs/performance.md, "Issue 14": there the tree was not shown to win).
   calendar_.reset(disks_.size(),
                   large_bed(disks_.size()) ? EventCalendar::Kind::Heap : EventCalendar::Kind::Tree);
   setup_grid();

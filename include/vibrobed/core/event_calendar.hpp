@@ -139,8 +139,9 @@ class TournamentCalendar {
 
 /// The engine's calendar: the tournament tree, or the binary heap in beds too large for the
 /// tree's nodes to stay in cache (the engine chooses; docs/performance.md, "Issue 14": the
-/// tree is 3-6 % faster per event at N = 180-9600 and 20 % slower at N = 1e5). Both pop the
-/// same sequence, so the choice changes no trajectory.
+/// tree is 4-6 % faster per event at N = 180-9600; at N = 1e5 it misses the cache more often,
+/// and no timing there showed it faster). Both pop the same sequence, so the choice changes
+/// no trajectory.
 class EventCalendar {
  public:
   enum class Kind { Tree, Heap };
