@@ -559,14 +559,7 @@ const ContactLaw& Engine::wall_law(const Disk& a) const {
 // count is the caller's local (a member would be re-read after every store to the batch).
 [[gnu::always_inline]] inline void Engine::batch_add(std::uint32_t j, double shift_x, int& n) {
   const Disk& dj = disks_[j];
-  batch_.rx[n] = dj.r.x();
-  batch_.ry[n] = dj.r.y();
-  batch_.vx[n] = dj.v.x();
-  batch_.vy[n] = dj.v.y();
-  batch_.t_local[n] = dj.t_local;
-  batch_.radius[n] = dj.radius;
-  batch_.shift_x[n] = shift_x;
-  batch_.disk[n] = j;
+  batch_.put(n, dj.r, dj.v, dj.t_local, dj.radius, shift_x, j);
   ++n;
 }
 

@@ -89,13 +89,7 @@ TEST(PairBatch, EveryTimeIsTheOnePairChecksBitForBit) {
     for (int k = 0; k < n; ++k) {
       partners.push_back(random_partner(rng, p));
       const Ballistic& b = partners.back();
-      batch.rx[k] = b.r.x();
-      batch.ry[k] = b.r.y();
-      batch.vx[k] = b.v.x();
-      batch.vy[k] = b.v.y();
-      batch.t_local[k] = b.t_local;
-      batch.radius[k] = b.radius;
-      batch.shift_x[k] = b.shift_x;
+      batch.put(k, b.r, b.v, b.t_local, b.radius, b.shift_x, static_cast<std::uint32_t>(k));
     }
     batch.size = n;
     pair_batch_times(p, batch);
@@ -117,27 +111,15 @@ TEST(PairBatch, EveryTimeIsTheOnePairChecksBitForBit) {
 }
 
 TEST(PairBatch, TouchingAndRestingPairsAsTheOnePairCheck) {
-  PairProbe p;
-  p.now_s = 2.0;
-  p.gravity_mps2 = 9.81;
-  p.rx = 0.1;
-  p.ry = 0.02;
-  p.radius = 1.5e-3;
+  const PairProbe p{2.0, 9.81, 0.1, 0.02, 0.0, 0.0, 1.5e-3};  // at rest: now, g, r, v, radius
   PairBatch batch;
   // At t_local = now: exactly touching and closing (c = 0), touching and receding, touching
   // at rest, and closing slower than kSlowestClosingRate_per_s.
   const double sigma = 3e-3;
   const Vec2 dvs[] = {Vec2(-1.0, 0.0), Vec2(1.0, 0.0), Vec2(0.0, 0.0), Vec2(-1e-14, 0.0)};
   batch.size = 4;
-  for (int k = 0; k < 4; ++k) {
-    batch.rx[k] = p.rx + sigma;
-    batch.ry[k] = p.ry;
-    batch.vx[k] = dvs[k].x();
-    batch.vy[k] = dvs[k].y();
-    batch.t_local[k] = p.now_s;
-    batch.radius[k] = sigma - p.radius;
-    batch.shift_x[k] = 0.0;
-  }
+  for (int k = 0; k < 4; ++k)
+    batch.put(k, Vec2(p.rx + sigma, p.ry), dvs[k], p.now_s, sigma - p.radius, 0.0, 0);
   pair_batch_times(p, batch);
   EXPECT_EQ(batch.time[0], p.now_s);  // collide now
   EXPECT_EQ(batch.overlap[0], 0.0);   // touching is not an overlap

@@ -14,12 +14,12 @@
 namespace vibrobed {
 
 /// Candidates of one prediction, in the order the scan found them (that order breaks ties).
-/// The scan computes the batch before a cell that might not fit (CellGrid::count), so its
-/// inner loop checks no capacity. Every slot starts at zero and keeps its last candidate's
-/// values: finite numbers, so the lanes computed past `size` cost no slow (subnormal)
-/// arithmetic.
+/// The scan bounds its candidates first (CellGrid::max_count, or the cells' counts); only a
+/// scan that might not fit computes the batch whenever it fills, so the usual scan's inner
+/// loop checks no capacity. Every slot starts at zero and keeps its last candidate's values:
+/// finite numbers, so the lanes computed past `size` cost no slow (subnormal) arithmetic.
 struct PairBatch {
-  static constexpr int kCapacity = 64;  ///< a 3 x 3 scan finds ~6.5, a jammed one ~25
+  static constexpr int kCapacity = 64;  ///< the main scene's scans find 6.5 on average
   static constexpr int kLanes = 4;      ///< computed in whole blocks of this many
   static_assert(kCapacity % kLanes == 0, "whole blocks");
   int size = 0;
@@ -31,6 +31,21 @@ struct PairBatch {
   alignas(64) double radius[kCapacity] = {};   ///< [m]
   alignas(64) double shift_x[kCapacity] = {};  ///< periodic image shift [m], added to x at now
   std::uint32_t disk[kCapacity] = {};          ///< the candidate's index
+
+  /// Slot k holds a candidate: its state at t_local, its periodic shift and its index.
+  void put(int k, const Vec2& r, const Vec2& v, double t_local_s, double radius_m, double shift_x_m,
+           std::uint32_t index) {
+    const double* rv = r.data();  // element by element: no 2-lane load and unpack
+    const double* vv = v.data();
+    rx[k] = rv[0];
+    ry[k] = rv[1];
+    vx[k] = vv[0];
+    vy[k] = vv[1];
+    t_local[k] = t_local_s;
+    radius[k] = radius_m;
+    shift_x[k] = shift_x_m;
+    disk[k] = index;
+  }
 
   // Results of pair_batch_times.
   alignas(64) double time[kCapacity] = {};     ///< absolute contact time [s] (now + tau), or kInf
