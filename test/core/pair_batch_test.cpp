@@ -111,21 +111,29 @@ TEST(PairBatch, EveryTimeIsTheOnePairChecksBitForBit) {
 }
 
 TEST(PairBatch, TouchingAndRestingPairsAsTheOnePairCheck) {
-  const PairProbe p{2.0, 9.81, 0.1, 0.02, 0.0, 0.0, 1.5e-3};  // at rest: now, g, r, v, radius
+  // Dyadic lengths, so that the touching pair's gap is exactly zero (c = 0): radii 2^-10 m.
+  const double radius = 0x1p-10, sigma = 2.0 * radius;
+  const PairProbe p{2.0, 9.81, 0.125, 0x1p-6, 0.0, 0.0, radius};  // now, g, r, v (at rest), a
+  ASSERT_EQ((p.rx + sigma) - p.rx, sigma);
   PairBatch batch;
-  // At t_local = now: exactly touching and closing (c = 0), touching and receding, touching
-  // at rest, and closing slower than kSlowestClosingRate_per_s.
-  const double sigma = 3e-3;
+  // At t_local = now: exactly touching and closing, touching and receding, touching at rest,
+  // and closing slower than kSlowestClosingRate_per_s.
   const Vec2 dvs[] = {Vec2(-1.0, 0.0), Vec2(1.0, 0.0), Vec2(0.0, 0.0), Vec2(-1e-14, 0.0)};
   batch.size = 4;
   for (int k = 0; k < 4; ++k)
-    batch.put(k, Vec2(p.rx + sigma, p.ry), dvs[k], p.now_s, sigma - p.radius, 0.0, 0);
+    batch.put(k, Vec2(p.rx + sigma, p.ry), dvs[k], p.now_s, radius, 0.0, 0);
   pair_batch_times(p, batch);
   EXPECT_EQ(batch.time[0], p.now_s);  // collide now
   EXPECT_EQ(batch.overlap[0], 0.0);   // touching is not an overlap
   EXPECT_EQ(batch.time[1], kInf);
   EXPECT_EQ(batch.time[2], kInf);
   EXPECT_EQ(batch.time[3], kInf);
+  for (int k = 0; k < 4; ++k) {  // and as the one-pair check says
+    bool repair = true;
+    const double tau = pair_contact_time(Vec2(sigma, 0.0), dvs[k], sigma, &repair);
+    EXPECT_EQ(batch.time[k], p.now_s + tau) << k;
+    EXPECT_FALSE(repair) << k;
+  }
 }
 
 }  // namespace
