@@ -48,7 +48,7 @@ MUTANTS=(
   'batch-tie@src/core/engine.cpp@s/const bool earlier = batch_.time\[k\] < best_t;/const bool earlier = batch_.time[k] <= best_t;/@core@a tie in the batched pair checks goes to the last candidate found, not the first'
   'batch-seam@src/core/pair_batch.cpp@s/ + batch.shift_x\[k\]) - prx;/) - prx;/@core@the batched pair check ignores the periodic image shift'
   'batch-repair@src/core/pair_batch.cpp@s/(closing \&\& c < 0.0) ? 1.0 : 0.0/(closing \&\& c <= 0.0) ? 1.0 : 0.0/@core@the batched pair check counts a touching pair as an overlap repair'
-  'tree-tie@include/vibrobed/core/event_calendar.hpp@s/(node_\[left + 1\].t < node_\[left\].t ? 1 : 0)/(node_[left + 1].t <= node_[left].t ? 1 : 0)/@core@the tournament calendar breaks ties to the larger disk index'
+  'tree-tie@include/vibrobed/core/event_calendar.hpp@s/key < sib.key + (~p \& 1)/key < sib.key + (p \& 1)/@core@the tournament calendar breaks ties to the larger disk index'
   'bootstrap-scaled@src/analysis/diffusion_fit.cpp@s/fit.D_bootstrap_stderr_m2ps = D.stddev();/fit.D_bootstrap_stderr_m2ps = 1.3 * D.stddev();/@analysis@bootstrap standard error scaled by 1.3'
   'bootstrap-half-draws@src/analysis/diffusion_fit.cpp@s/for (std::size_t j = 0; j < trials.size(); ++j) {/for (std::size_t j = 0; j < trials.size() \/ 2; ++j) {/@analysis@bootstrap resamples of half the ensemble size'
   'bootstrap-half-pool@src/analysis/diffusion_fit.cpp@s/sq\[draw_index(rng, trials.size())\]/sq[draw_index(rng, trials.size() \/ 2)]/@analysis@bootstrap draws from the first half of the trials only'

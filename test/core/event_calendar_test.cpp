@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -166,6 +168,39 @@ TEST(EventCalendar, TheTournamentTreePopsTheHeapsSequence) {
     for (std::uint64_t seed : {7u, 8u}) {
       EXPECT_EQ(pops<TournamentCalendar>(seed, n), pops<BasicEventCalendar<2>>(seed, n))
           << "n = " << n << ", seed " << seed;
+    }
+  }
+}
+
+// The tree compares times as integers (the doubles' bits, reordered): every time it is given
+// comes back bit for bit, and it orders any doubles as the doubles compare, across zero,
+// subnormals and infinity; -0 ties with +0 as the heap has it.
+TEST(EventCalendar, TheTreeKeepsEveryTimeExactlyAndInTheDoublesOrder) {
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  const std::vector<double> values = {kInf,   1e300,   1.0,  std::nextafter(1.0, 2.0),
+                                      1e-300, tiny,    0.0,  -0.0,
+                                      -tiny,  -1e-300, -1.0, -1e300,
+                                      -kInf,  0.5,     0.5};
+  const std::size_t n = values.size();
+  Rng rng(31);
+  for (int round = 0; round < 2000; ++round) {
+    TournamentCalendar tree;
+    BasicEventCalendar<2> heap;
+    tree.reset(n);
+    heap.reset(n);
+    std::vector<double> times(n, kInf);
+    for (int k = 0; k < 40; ++k) {
+      const auto disk = static_cast<std::uint32_t>(rng.integer(0, static_cast<int>(n) - 1));
+      const double t = values[static_cast<std::size_t>(rng.integer(0, static_cast<int>(n) - 1))];
+      tree.update(disk, t);
+      heap.update(disk, t);
+      times[disk] = t;
+      ASSERT_EQ(tree.time_of(disk), t);  // -0 may come back as +0: equal, not the same bits
+      if (t != 0.0) ASSERT_EQ(std::signbit(tree.time_of(disk)), std::signbit(t));
+      const auto want = brute_top(times);
+      ASSERT_EQ(tree.top(), want.second) << "round " << round << ", update " << k;
+      ASSERT_EQ(tree.top(), heap.top()) << "round " << round << ", update " << k;
+      ASSERT_EQ(tree.top_time(), want.first);
     }
   }
 }

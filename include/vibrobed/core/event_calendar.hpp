@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -92,9 +93,10 @@ class BasicEventCalendar {
 
 /// The same calendar as a tournament tree: disk i is leaf L + i of a complete binary tree
 /// (L the power of two at or above N), and every inner node holds the earlier of its two
-/// children, (time, disk) by value. An update replays the matches on the leaf's path to the
-/// root: always log2 L of them, each a select rather than a branch, where a heap's sift stops
-/// at an unpredictable level. A tie goes to the left child, whose disks all have smaller
+/// children, (time, disk) by value, the time as an integer with the doubles' order. An update
+/// replays the matches on the leaf's path to the root: always log2 L of them, each an integer
+/// compare and selects rather than a branch, where a heap's sift stops at an unpredictable
+/// level. A tie goes to the left child, whose disks all have smaller
 /// indices, so the order is the heap's (time, disk) order and the pop sequence is the same
 /// (tested): the engine's trajectories do not depend on which calendar it uses.
 class TournamentCalendar {
@@ -103,7 +105,7 @@ class TournamentCalendar {
     size_ = num_disks;
     leaves_ = 1;
     while (leaves_ < num_disks) leaves_ *= 2;
-    node_.assign(2 * leaves_, Entry{std::numeric_limits<double>::infinity(), 0});
+    node_.assign(2 * leaves_, Entry{key_of(std::numeric_limits<double>::infinity()), 0});
     for (std::size_t k = 0; k < leaves_; ++k)
       node_[leaves_ + k].disk = static_cast<std::uint32_t>(k);  // padding leaves lose ties
     for (std::size_t p = leaves_ - 1; p >= 1; --p) node_[p] = node_[2 * p];
@@ -111,28 +113,50 @@ class TournamentCalendar {
   /// Sets disk i's next event time (kInf: none) and replays its matches.
   void update(std::uint32_t disk, double time_s) {
     std::size_t p = leaves_ + disk;
-    node_[p].t = time_s;
+    std::uint64_t key = key_of(time_s);
+    std::uint32_t who = disk;
+    node_[p].key = key;
+    // The path's winner stays in registers, so a sibling's load does not wait for the store
+    // of the match below it; a match is an integer compare and two selects.
     while (p > 1) {
-      const std::size_t left = p & ~std::size_t{1};
-      const std::size_t winner = left + (node_[left + 1].t < node_[left].t ? 1 : 0);
+      const Entry sib = node_[p ^ 1];
+      // The left child (p even) wins ties: key <= sib.key, i.e. key < sib.key + 1.
+      const std::uint64_t keep = std::uint64_t{0} - std::uint64_t{key < sib.key + (~p & 1)};
+      key = (key & keep) | (sib.key & ~keep);
+      who = static_cast<std::uint32_t>((who & keep) | (sib.disk & ~keep));
       p >>= 1;
-      node_[p] = node_[winner];
+      node_[p] = Entry{key, who};
     }
   }
   std::uint32_t top() const { return node_[1].disk; }
   /// The winner of the root's two halves (k = 1, 2): one is the top, the other the earliest
   /// disk of the other half, likely next soon (prefetching).
   std::uint32_t disk_at(std::size_t k) const { return node_[1 + k].disk; }
-  double top_time() const { return node_[1].t; }
-  double time_of(std::uint32_t disk) const { return node_[leaves_ + disk].t; }
+  double top_time() const { return time_of_key(node_[1].key); }
+  double time_of(std::uint32_t disk) const { return time_of_key(node_[leaves_ + disk].key); }
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
 
  private:
   struct Entry {
-    double t;
+    std::uint64_t key;  // the time, as an unsigned integer in the doubles' order (key_of)
     std::uint32_t disk;
   };
+  // The doubles' order as unsigned integers: a non-negative double's bits with the sign bit
+  // set, a negative one's bits inverted. Adding +0 turns -0 into +0, which compare equal.
+  static std::uint64_t key_of(double t) {
+    t += 0.0;
+    std::uint64_t b;
+    std::memcpy(&b, &t, sizeof b);
+    const std::uint64_t negative = static_cast<std::uint64_t>(static_cast<std::int64_t>(b) >> 63);
+    return b ^ (negative | (std::uint64_t{1} << 63));
+  }
+  static double time_of_key(std::uint64_t k) {
+    const std::uint64_t b = k ^ ((k >> 63) != 0 ? std::uint64_t{1} << 63 : ~std::uint64_t{0});
+    double t;
+    std::memcpy(&t, &b, sizeof t);
+    return t;
+  }
   std::size_t size_ = 0, leaves_ = 1;
   std::vector<Entry> node_ = std::vector<Entry>(2);  // node 1 is the root; leaves from leaves_
 };
