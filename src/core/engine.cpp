@@ -113,10 +113,7 @@ void Engine::init_common() {
 }
 
 void Engine::finish_setup() {
-  // The tournament tree wins until its nodes leave the cache; in large beds the heap stays
-  // (docs/performance.md, "Issue 14": there the tree was not shown to win).
-  calendar_.reset(disks_.size(),
-                  large_bed(disks_.size()) ? EventCalendar::Kind::Heap : EventCalendar::Kind::Tree);
+  calendar_.reset(disks_.size());
   setup_grid();
   watchdog_limit_ = scene_.max_events_per_disk_per_ms;
   energy0_J_ = kinetic_energy_J() + potential_energy_J();
@@ -1173,10 +1170,11 @@ bool Engine::step(double max_time_s) {
     process_global_event(t_global);
     return true;
   }
-  if (prefetch_ &&
-      calendar_.size() > 2) {  // the next event is most likely one of the two runners-up
-    __builtin_prefetch(&disks_[calendar_.disk_at(1)]);
-    __builtin_prefetch(&disks_[calendar_.disk_at(2)]);
+  if (prefetch_ && calendar_.size() > 1) {  // the next event is likely another quarter's best
+    for (std::size_t k = 1; k <= 4; ++k) {
+      const std::uint32_t j = calendar_.disk_at(k);  // a quarter of padding leaves: j >= N
+      if (j < disks_.size()) __builtin_prefetch(&disks_[j]);
+    }
   }
   process_disk_event(calendar_.top());
   return true;

@@ -53,29 +53,33 @@ TEST(EventCalendar, ResetHoldsEveryDiskAtInfinityInIndexOrder) {
   EXPECT_EQ(cal.time_of(2), kInf);
 }
 
-TEST(EventCalendar, TopMatchesBruteForceAfterRandomUpdates) {
-  Rng rng(99);
-  for (const auto kind : {EventCalendar::Kind::Tree, EventCalendar::Kind::Heap})
-    for (const std::size_t n : {1u, 2u, 3u, 17u, 1000u}) {
-      EventCalendar cal;
-      cal.reset(n, kind);
-      ASSERT_EQ(cal.kind(), kind);
-      std::vector<double> times(n, kInf);
-      int failures = 0;
-      for (int k = 0; k < 50000 && failures < 5; ++k) {
-        const auto disk = static_cast<std::uint32_t>(rng.integer(0, static_cast<int>(n) - 1));
-        const double t = random_time(rng, 0.0);
-        cal.update(disk, t);
-        times[disk] = t;
-        const auto want = brute_top(times);
-        if (cal.top() != want.second || cal.top_time() != want.first || cal.time_of(disk) != t) {
-          ++failures;
-          ADD_FAILURE() << (kind == EventCalendar::Kind::Tree ? "tree" : "heap") << ", n = " << n
-                        << ", update " << k << ": top " << cal.top() << " at " << cal.top_time()
-                        << ", want " << want.second << " at " << want.first;
-        }
+template <class Calendar>
+void check_against_brute_force(const char* name, std::uint64_t seed) {
+  Rng rng(seed);
+  for (const std::size_t n : {1u, 2u, 3u, 5u, 17u, 1000u}) {
+    Calendar cal;
+    cal.reset(n);
+    std::vector<double> times(n, kInf);
+    int failures = 0;
+    for (int k = 0; k < 50000 && failures < 5; ++k) {
+      const auto disk = static_cast<std::uint32_t>(rng.integer(0, static_cast<int>(n) - 1));
+      const double t = random_time(rng, 0.0);
+      cal.update(disk, t);
+      times[disk] = t;
+      const auto want = brute_top(times);
+      if (cal.top() != want.second || cal.top_time() != want.first || cal.time_of(disk) != t) {
+        ++failures;
+        ADD_FAILURE() << name << ", n = " << n << ", update " << k << ": top " << cal.top()
+                      << " at " << cal.top_time() << ", want " << want.second << " at "
+                      << want.first;
       }
     }
+  }
+}
+
+TEST(EventCalendar, TopMatchesBruteForceAfterRandomUpdates) {
+  check_against_brute_force<TournamentCalendar>("tree", 99);
+  check_against_brute_force<BasicEventCalendar<2>>("heap", 99);
 }
 
 TEST(EventCalendar, ProcessingOrderIsTheSortedOrder) {
@@ -162,9 +166,9 @@ TEST(EventCalendar, EveryArityPopsTheSameSequence) {
 }
 
 // The tournament tree (the engine's calendar) pops the heap's sequence, ties and infinite
-// times included, for sizes at, below and just above a power of two (padding leaves).
+// times included, for sizes at, below and just above a power of 4 (padding leaves).
 TEST(EventCalendar, TheTournamentTreePopsTheHeapsSequence) {
-  for (const std::size_t n : {1u, 2u, 3u, 255u, 256u, 257u, 500u}) {
+  for (const std::size_t n : {1u, 2u, 3u, 4u, 5u, 16u, 17u, 255u, 256u, 257u, 500u, 1024u, 1025u}) {
     for (std::uint64_t seed : {7u, 8u}) {
       EXPECT_EQ(pops<TournamentCalendar>(seed, n), pops<BasicEventCalendar<2>>(seed, n))
           << "n = " << n << ", seed " << seed;

@@ -462,9 +462,9 @@ class Engine {
   double next_intruder_try_s_ = kInf;       // earliest pending insertion time
   std::vector<std::uint32_t> visit_stamp_;  // big disks seen by one prediction
   // A large bed: disk records beyond a typical L2 cache (1-2 MiB). A neighbour's record is a
-  // cache miss there, so predict() and step() prefetch, and the calendar is the heap, not the
-  // tournament tree (docs/performance.md, "Issue 14"). Smaller beds skip the prefetch: its
-  // loop costs them instructions and saves nothing.
+  // cache miss there, so predict() and step() prefetch (docs/performance.md, "Issue 14").
+  // Smaller beds skip it: its loop costs them instructions and saves nothing (N = 2400: 7 %
+  // slower with it).
   static constexpr std::size_t kLargeBedBytes = std::size_t{2} << 20;
   static bool large_bed(std::size_t num_disks) { return num_disks * sizeof(Disk) > kLargeBedBytes; }
   bool prefetch_ = false;

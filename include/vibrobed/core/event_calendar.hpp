@@ -91,57 +91,62 @@ class BasicEventCalendar {
   std::vector<std::uint32_t> pos_;  // heap position of each disk
 };
 
-/// The same calendar as a tournament tree: disk i is leaf L + i of a complete binary tree
-/// (L the power of two at or above N), and every inner node holds the earlier of its two
-/// children, (time, disk) by value, the time as an integer with the doubles' order. An update
-/// replays the matches on the leaf's path to the root: always log2 L of them, each an integer
-/// compare and selects rather than a branch, where a heap's sift stops at an unpredictable
-/// level. A tie goes to the left child, whose disks all have smaller
-/// indices, so the order is the heap's (time, disk) order and the pop sequence is the same
-/// (tested): the engine's trajectories do not depend on which calendar it uses.
+/// The same calendar as a 4-ary tournament tree: disk i is leaf i of a complete 4-ary tree
+/// with L leaves (L the power of 4 at or above N; node 0 the root, node p's children 4p + 1 ..
+/// 4p + 4), and every inner node holds the earliest of its four children. An entry is one
+/// 128-bit integer, the time's order key above the disk index, so that integer order is the
+/// heap's (time, disk) order: ties go to the smaller index, and the pop sequence is the heap's
+/// (tested), so the engine's trajectories do not depend on which calendar it uses. An update
+/// replays the log4 L matches on the leaf's path to the root with the path's winner in
+/// registers: the three siblings' loads and their minimum do not wait for the match below, so
+/// a level adds one integer compare and a select to the chain, where a heap's sift stops at an
+/// unpredictable level and each of its steps waits for the one before.
 class TournamentCalendar {
  public:
   void reset(std::size_t num_disks) {
     size_ = num_disks;
-    leaves_ = 1;
-    while (leaves_ < num_disks) leaves_ *= 2;
-    node_.assign(2 * leaves_, Entry{key_of(std::numeric_limits<double>::infinity()), 0});
-    for (std::size_t k = 0; k < leaves_; ++k)
-      node_[leaves_ + k].disk = static_cast<std::uint32_t>(k);  // padding leaves lose ties
-    for (std::size_t p = leaves_ - 1; p >= 1; --p) node_[p] = node_[2 * p];
+    std::size_t leaves = 1;
+    inner_ = 0;
+    while (leaves < num_disks) {
+      inner_ += leaves;
+      leaves *= 4;
+    }
+    node_.assign(inner_ + leaves, 0);
+    const std::uint64_t never = key_of(std::numeric_limits<double>::infinity());
+    for (std::size_t k = 0; k < leaves; ++k)  // padding leaves lose every tie
+      node_[inner_ + k] = entry(never, static_cast<std::uint32_t>(k));
+    for (std::size_t p = inner_; p-- > 0;) node_[p] = node_[4 * p + 1];
   }
   /// Sets disk i's next event time (kInf: none) and replays its matches.
   void update(std::uint32_t disk, double time_s) {
-    std::size_t p = leaves_ + disk;
-    std::uint64_t key = key_of(time_s);
-    std::uint32_t who = disk;
-    node_[p].key = key;
-    // The path's winner stays in registers, so a sibling's load does not wait for the store
-    // of the match below it; a match is an integer compare and two selects.
-    while (p > 1) {
-      const Entry sib = node_[p ^ 1];
-      // The left child (p even) wins ties: key <= sib.key, i.e. key < sib.key + 1.
-      const std::uint64_t keep = std::uint64_t{0} - std::uint64_t{key < sib.key + (~p & 1)};
-      key = (key & keep) | (sib.key & ~keep);
-      who = static_cast<std::uint32_t>((who & keep) | (sib.disk & ~keep));
-      p >>= 1;
-      node_[p] = Entry{key, who};
+    std::size_t p = inner_ + disk;
+    Entry winner = entry(key_of(time_s), disk);
+    node_[p] = winner;
+    while (p > 0) {
+      const std::size_t pos = (p - 1) & 3, first = p - pos;  // p's place among its siblings
+      const Entry a = node_[first + ((pos + 1) & 3)];
+      const Entry b = node_[first + ((pos + 2) & 3)];
+      const Entry c = node_[first + ((pos + 3) & 3)];
+      Entry others = b < a ? b : a;
+      others = c < others ? c : others;
+      winner = others < winner ? others : winner;
+      p = (p - 1) / 4;
+      node_[p] = winner;
     }
   }
-  std::uint32_t top() const { return node_[1].disk; }
-  /// The winner of the root's two halves (k = 1, 2): one is the top, the other the earliest
-  /// disk of the other half, likely next soon (prefetching).
-  std::uint32_t disk_at(std::size_t k) const { return node_[1 + k].disk; }
-  double top_time() const { return time_of_key(node_[1].key); }
-  double time_of(std::uint32_t disk) const { return time_of_key(node_[leaves_ + disk].key); }
+  std::uint32_t top() const { return disk_of(node_[0]); }
+  /// k = 1 .. 4 (N > 1): the earliest disk of the root's k-th quarter (>= N in a quarter of
+  /// padding leaves). One is the top; the next event is likely another (prefetching).
+  std::uint32_t disk_at(std::size_t k) const { return disk_of(node_[k]); }
+  double top_time() const { return time_of_key(node_[0]); }
+  double time_of(std::uint32_t disk) const { return time_of_key(node_[inner_ + disk]); }
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
 
  private:
-  struct Entry {
-    std::uint64_t key;  // the time, as an unsigned integer in the doubles' order (key_of)
-    std::uint32_t disk;
-  };
+  __extension__ typedef unsigned __int128 Entry;  // (time key << 64) | disk
+  static Entry entry(std::uint64_t key, std::uint32_t disk) { return (Entry{key} << 64) | disk; }
+  static std::uint32_t disk_of(Entry e) { return static_cast<std::uint32_t>(e); }
   // The doubles' order as unsigned integers: a non-negative double's bits with the sign bit
   // set, a negative one's bits inverted. Adding +0 turns -0 into +0, which compare equal.
   static std::uint64_t key_of(double t) {
@@ -151,53 +156,21 @@ class TournamentCalendar {
     const std::uint64_t negative = static_cast<std::uint64_t>(static_cast<std::int64_t>(b) >> 63);
     return b ^ (negative | (std::uint64_t{1} << 63));
   }
-  static double time_of_key(std::uint64_t k) {
+  static double time_of_key(Entry e) {
+    const auto k = static_cast<std::uint64_t>(e >> 64);
     const std::uint64_t b = k ^ ((k >> 63) != 0 ? std::uint64_t{1} << 63 : ~std::uint64_t{0});
     double t;
     std::memcpy(&t, &b, sizeof t);
     return t;
   }
-  std::size_t size_ = 0, leaves_ = 1;
-  std::vector<Entry> node_ = std::vector<Entry>(2);  // node 1 is the root; leaves from leaves_
+  std::size_t size_ = 0, inner_ = 0;  // inner_: inner nodes; leaves follow them
+  std::vector<Entry> node_ = std::vector<Entry>(1);
 };
 
-/// The engine's calendar: the tournament tree, or the binary heap in beds too large for the
-/// tree's nodes to stay in cache (the engine chooses; docs/performance.md, "Issue 14": the
-/// tree is 4-6 % faster per event at N = 180-9600; at N = 1e5 it misses the cache more often,
-/// and no timing there showed it faster). Both pop the same sequence, so the choice changes
-/// no trajectory.
-class EventCalendar {
- public:
-  enum class Kind { Tree, Heap };
-  void reset(std::size_t num_disks, Kind kind = Kind::Tree) {
-    tree_ = kind == Kind::Tree;
-    tournament_.reset(tree_ ? num_disks : 0);
-    heap_.reset(tree_ ? 0 : num_disks);
-  }
-  Kind kind() const { return tree_ ? Kind::Tree : Kind::Heap; }
-  void update(std::uint32_t disk, double time_s) {
-    if (tree_) {
-      tournament_.update(disk, time_s);
-    } else {
-      heap_.update(disk, time_s);
-    }
-  }
-  std::uint32_t top() const { return tree_ ? tournament_.top() : heap_.top(); }
-  /// k = 1, 2: disks likely to be next soon (prefetching).
-  std::uint32_t disk_at(std::size_t k) const {
-    return tree_ ? tournament_.disk_at(k) : heap_.disk_at(k);
-  }
-  double top_time() const { return tree_ ? tournament_.top_time() : heap_.top_time(); }
-  double time_of(std::uint32_t disk) const {
-    return tree_ ? tournament_.time_of(disk) : heap_.time_of(disk);
-  }
-  std::size_t size() const { return tree_ ? tournament_.size() : heap_.size(); }
-  bool empty() const { return size() == 0; }
-
- private:
-  bool tree_ = true;
-  TournamentCalendar tournament_;
-  BasicEventCalendar<2> heap_;
-};
+/// The engine's calendar, at every bed size (docs/performance.md, "Session 10": against the
+/// binary heap it is 3 % faster per event at N = 180 and 12-14 % at N = 2400-9600, and at
+/// N = 1e5 it executes 5 % fewer instructions and misses the last-level cache 8 % less often).
+/// The heap above pops the same sequence and is the tests' reference.
+using EventCalendar = TournamentCalendar;
 
 }  // namespace vibrobed

@@ -1,0 +1,71 @@
+#!/bin/bash
+# Paired timing of the engine at two commits (docs/performance.md, "Session 10").
+#
+#   bash scripts/engine_ab.sh REV_A REV_B ROUNDS -- ENGINE_SPEED_ARGS...
+#   bash scripts/engine_ab.sh 86d5dd7 HEAD 8 -- --granules 180 --to 3
+#
+# Builds bench/speed/engine_speed.cpp with each commit's src/core statically (g++ -O3, the
+# batched pair check's flags as CMake gives them), then runs A on core 0 and B on core 1 at the
+# same time, then swapped, ROUNDS times. This VM's speed drifts by up to 1.7x within hours and
+# its two cores differ by up to 15 %, so only runs made at the same moment compare, and each
+# swapped pair cancels the cores' difference. Prints every pair (ns per event, B/A) and the
+# geometric mean of B/A. REV may be WORKTREE (the working tree's files). Scratch:
+# VIBROBED_AB_DIR (default /tmp/vibrobed-ab).
+set -eo pipefail
+cd "$(dirname "$0")/.."
+if [ $# -lt 4 ] || [ "$4" != "--" ]; then
+  echo "usage: bash scripts/engine_ab.sh REV_A REV_B ROUNDS -- ENGINE_SPEED_ARGS..." >&2
+  exit 2
+fi
+rev_a=$1 rev_b=$2 rounds=$3
+shift 4
+if ! [[ $rounds =~ ^[1-9][0-9]*$ ]]; then
+  echo "engine_ab: ROUNDS must be a positive integer, got '$rounds'" >&2
+  exit 2
+fi
+[ "$(nproc)" -ge 2 ] || { echo "engine_ab: needs 2 cores, this machine has $(nproc)" >&2; exit 2; }
+dir=${VIBROBED_AB_DIR:-/tmp/vibrobed-ab}
+export PATH=/usr/bin:/bin:$PATH
+
+build() {  # build REV NAME: $dir/NAME/engine_speed
+  local rev=$1 out=$dir/$2
+  rm -rf "$out" && mkdir -p "$out/obj"
+  if [ "$rev" = WORKTREE ]; then
+    cp -r include src bench "$out/"
+  else
+    git archive "$rev" include src/core bench | tar -x -C "$out" ||
+      { echo "engine_ab: cannot read commit '$rev'" >&2; exit 2; }
+  fi
+  local f extra
+  for f in "$out"/src/core/*.cpp "$out"/bench/speed/engine_speed.cpp; do
+    extra=""
+    [[ $f == *pair_batch.cpp ]] && extra="-fno-math-errno -fno-trapping-math -ffp-contract=off"
+    # shellcheck disable=SC2086
+    g++ -O3 -DNDEBUG -std=c++17 -I"$out/include" -I/usr/include/eigen3 $extra -c "$f" \
+      -o "$out/obj/$(basename "$f" .cpp).o" &
+  done
+  wait
+  g++ -static "$out"/obj/*.o -o "$out/engine_speed"
+}
+build "$rev_a" a
+build "$rev_b" b
+echo "engine_ab: A = $rev_a, B = $rev_b, engine_speed $*"
+
+ns_of() { awk '/^granules/ {print $8}'; }
+log_sum=0 pairs=0
+for r in $(seq "$rounds"); do
+  for swap in 0 1; do
+    ca=$swap cb=$((1 - swap))
+    taskset -c "$ca" "$dir/a/engine_speed" "$@" | ns_of >"$dir/a.out" &
+    taskset -c "$cb" "$dir/b/engine_speed" "$@" | ns_of >"$dir/b.out" &
+    wait
+    a=$(cat "$dir/a.out") b=$(cat "$dir/b.out")
+    [ -n "$a" ] && [ -n "$b" ] || { echo "engine_ab: engine_speed failed" >&2; exit 1; }
+    q=$(awk -v a="$a" -v b="$b" 'BEGIN {printf "%.4f", b / a}')
+    echo "round $r: A $a ns (core $ca), B $b ns (core $cb), B/A $q"
+    log_sum=$(awk -v s="$log_sum" -v q="$q" 'BEGIN {printf "%.8f", s + log(q)}')
+    pairs=$((pairs + 1))
+  done
+done
+awk -v s="$log_sum" -v n="$pairs" \
+  'BEGIN {printf "engine_ab: B/A geometric mean %.4f over %d simultaneous pairs\n", exp(s / n), n}'
