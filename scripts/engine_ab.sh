@@ -8,9 +8,9 @@
 # batched pair check's flags as CMake gives them), then runs A on core 0 and B on core 1 at the
 # same time, then swapped, ROUNDS times. This VM's speed drifts by up to 1.7x within hours and
 # its two cores differ by up to 15 %, so only runs made at the same moment compare, and each
-# swapped pair cancels the cores' difference. Prints every pair (ns per event, B/A) and the
-# geometric mean of B/A. REV may be WORKTREE (the working tree's files). Scratch:
-# VIBROBED_AB_DIR (default /tmp/vibrobed-ab).
+# swapped pair cancels the cores' difference. Prints every pair (ns per event, B/A), the
+# median and geometric mean of B/A, and each build's fastest run. REV may be WORKTREE (the
+# working tree's files). Scratch: VIBROBED_AB_DIR (default /tmp/vibrobed-ab).
 set -eo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 4 ] || [ "$4" != "--" ]; then
@@ -52,7 +52,7 @@ build "$rev_b" b
 echo "engine_ab: A = $rev_a, B = $rev_b, engine_speed $*"
 
 ns_of() { awk '/^granules/ {print $8}'; }
-log_sum=0 pairs=0
+: >"$dir/pairs.txt"
 for r in $(seq "$rounds"); do
   for swap in 0 1; do
     ca=$swap cb=$((1 - swap))
@@ -63,9 +63,13 @@ for r in $(seq "$rounds"); do
     [ -n "$a" ] && [ -n "$b" ] || { echo "engine_ab: engine_speed failed" >&2; exit 1; }
     q=$(awk -v a="$a" -v b="$b" 'BEGIN {printf "%.4f", b / a}')
     echo "round $r: A $a ns (core $ca), B $b ns (core $cb), B/A $q"
-    log_sum=$(awk -v s="$log_sum" -v q="$q" 'BEGIN {printf "%.8f", s + log(q)}')
-    pairs=$((pairs + 1))
+    echo "$a $b $q" >>"$dir/pairs.txt"
   done
 done
-awk -v s="$log_sum" -v n="$pairs" \
-  'BEGIN {printf "engine_ab: B/A geometric mean %.4f over %d simultaneous pairs\n", exp(s / n), n}'
+# The median of B/A resists a pair that straddled a change of the host's speed (B/A near 0.5
+# or 2); the minimum of each build is its time in the fast state.
+sort -g -k3 "$dir/pairs.txt" | awk '
+  { q[NR] = $3; l += log($3); a = (NR == 1 || $1 < a) ? $1 : a; b = (NR == 1 || $2 < b) ? $2 : b }
+  END { m = (NR % 2) ? q[(NR + 1) / 2] : (q[NR / 2] + q[NR / 2 + 1]) / 2
+        printf "engine_ab: B/A median %.4f, geometric mean %.4f over %d simultaneous pairs; ", m, exp(l / NR), NR
+        printf "fastest A %s ns, fastest B %s ns (B/A %.4f)\n", a, b, b / a }'
