@@ -167,10 +167,11 @@ class TournamentCalendar {
   std::vector<Entry> node_ = std::vector<Entry>(1);
 };
 
-/// The engine's calendar, at every bed size (docs/performance.md, "Session 10": against the
-/// binary heap it is 3 % faster per event at N = 180 and 12-14 % at N = 2400-9600, and at
-/// N = 1e5 it executes 5 % fewer instructions and misses the last-level cache 8 % less often).
-/// The heap above pops the same sequence and is the tests' reference.
+/// The engine's calendar, at every bed size (docs/performance.md, "Session 10": the engine is
+/// 4 % faster per event at N = 180 and 17-19 % at N = 2400-9600 than with session 9's binary
+/// tree, and at N = 1e5 it executes 5 % fewer instructions than with the binary heap and
+/// misses the last-level cache 8 % less often). The heap above pops the same sequence and is
+/// the tests' reference.
 using EventCalendar = TournamentCalendar;
 
 }  // namespace vibrobed
