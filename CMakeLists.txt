@@ -77,6 +77,14 @@ set_source_files_properties(src/core/pair_batch.cpp PROPERTIES
 target_include_directories(vibrobed_core PUBLIC ${VIBROBED_INCLUDE})
 target_link_libraries(vibrobed_core PUBLIC Eigen3::Eigen)
 target_compile_options(vibrobed_core PRIVATE ${VIBROBED_WARNINGS})
+# As a shared library (catkin builds it so), the engine's calls to its own functions would go
+# through the PLT and could not be inlined (ELF interposition). Nobody interposes them: bind
+# them inside the library. Same bits; 2.3 % per event at N = 180 (docs/performance.md).
+get_target_property(VIBROBED_CORE_TYPE vibrobed_core TYPE)
+if(VIBROBED_CORE_TYPE STREQUAL "SHARED_LIBRARY" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(vibrobed_core PRIVATE -fno-semantic-interposition)
+  target_link_options(vibrobed_core PRIVATE -Wl,-Bsymbolic-functions)
+endif()
 
 # --- Scene files: one YAML schema and validator, shared by the node and the command line ---
 file(GLOB VIBROBED_SCENE_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)

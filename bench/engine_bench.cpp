@@ -4,8 +4,13 @@
 // Run: build/vibrobed_bench --benchmark_counters_tabular=true   (figures in docs/performance.md)
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <ctime>
+#include <numeric>
+#include <random>
+#include <vector>
 
 #include "vibrobed/core/engine.hpp"
 #include "vibrobed/core/event_calendar.hpp"
@@ -235,5 +240,38 @@ BENCHMARK(BM_RestingBed)
     ->MinTime(2.0)
     ->UseRealTime();
 BENCHMARK(BM_FirstLanding)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+// The machine's memory floor under the large-bed target: ns per load when each load's
+// address comes from the one before (a random cycle through one 64-byte line per node of a
+// working set of range(0) KiB), and per line when 8 such chains run side by side (what the
+// cache can overlap). A 1e5-disk bed's records are about 19 MB; N = 180's are 35 kB.
+void BM_DependentLoad(benchmark::State& state) {
+  const std::size_t lines = static_cast<std::size_t>(state.range(0)) * 1024 / 64;
+  const int chains = static_cast<int>(state.range(1));
+  struct alignas(64) Line {
+    std::uint64_t next;
+  };
+  std::vector<Line> mem(lines);
+  std::vector<std::uint64_t> order(lines);
+  std::iota(order.begin(), order.end(), std::uint64_t{0});
+  std::mt19937_64 rng(1);  // seeded: the same cycle every run
+  std::shuffle(order.begin() + 1, order.end(), rng);
+  for (std::size_t k = 0; k < lines; ++k) mem[order[k]].next = order[(k + 1) % lines];
+  std::uint64_t p[8];
+  for (int c = 0; c < chains; ++c) p[c] = order[(lines / static_cast<std::size_t>(chains)) * c];
+  constexpr int kSteps = 1 << 16;
+  for (std::uint64_t k = 0; k < lines; ++k) p[0] = mem[p[0]].next;  // warm the working set
+  for (auto _ : state) {
+    for (int s = 0; s < kSteps; ++s)
+      for (int c = 0; c < chains; ++c) p[c] = mem[p[c]].next;
+    benchmark::DoNotOptimize(p);
+  }
+  state.counters["ns_per_load"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * kSteps * chains,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_DependentLoad)
+    ->ArgsProduct({{32, 256, 1024, 2048, 4096, 20480, 65536}, {1, 8}})
+    ->ArgNames({"KiB", "chains"});
 
 BENCHMARK_MAIN();

@@ -12,7 +12,9 @@
 # its two cores differ by up to 15 %, so only runs made at the same moment compare, and each
 # swapped pair cancels the cores' difference. Prints every pair (ns per event, B/A), the
 # median and geometric mean of B/A, and each build's fastest run. REV may be WORKTREE (the
-# working tree's files). Scratch: VIBROBED_AB_DIR (default /tmp/vibrobed-ab).
+# working tree's files). VIBROBED_AB_FLAGS_A / _B: extra compiler and linker flags for one
+# build (e.g. -flto). VIBROBED_AB_SHARED=1: the core as a shared library, as CMake builds it
+# for the node and the benchmarks (position-independent code). Scratch: VIBROBED_AB_DIR (default /tmp/vibrobed-ab).
 set -eo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 4 ] || [ "$4" != "--" ]; then
@@ -38,20 +40,31 @@ build() {  # build REV NAME: $dir/NAME/engine_speed
     git archive "$rev" include src/core bench | tar -x -C "$out" ||
       { echo "engine_ab: cannot read commit '$rev'" >&2; exit 2; }
   fi
-  local f extra
+  local f extra flags=$3 pic=""
+  [ "${VIBROBED_AB_SHARED:-0}" = 1 ] && pic=-fPIC
   for f in "$out"/src/core/*.cpp "$out"/bench/speed/engine_speed.cpp; do
     extra=""
     [[ $f == *pair_batch.cpp ]] && extra="-fno-math-errno -fno-trapping-math -ffp-contract=off"
+    [[ $f == */src/core/* ]] && extra="$extra $pic"
     # shellcheck disable=SC2086
-    g++ -O3 -DNDEBUG -std=c++17 -I"$out/include" -I/usr/include/eigen3 $extra -c "$f" \
+    g++ -O3 -DNDEBUG -std=c++17 -I"$out/include" -I/usr/include/eigen3 $flags $extra -c "$f" \
       -o "$out/obj/$(basename "$f" .cpp).o" &
   done
   wait
-  g++ -static "$out"/obj/*.o -o "$out/engine_speed"
+  if [ -n "$pic" ]; then  # as CMake builds it: the core a shared library
+    # shellcheck disable=SC2086
+    g++ -O3 $flags -shared $(ls "$out"/obj/*.o | grep -v engine_speed.o) -o "$out/libcore.so"
+    # shellcheck disable=SC2086
+    g++ -O3 $flags "$out/obj/engine_speed.o" -L"$out" -lcore -Wl,-rpath,"$out" \
+      -o "$out/engine_speed"
+  else
+    # shellcheck disable=SC2086
+    g++ -O3 $flags -static "$out"/obj/*.o -o "$out/engine_speed"
+  fi
 }
-build "$rev_a" a
-build "$rev_b" b
-echo "engine_ab: A = $rev_a, B = $rev_b, engine_speed $*"
+build "$rev_a" a "${VIBROBED_AB_FLAGS_A:-}"
+build "$rev_b" b "${VIBROBED_AB_FLAGS_B:-}"
+echo "engine_ab: A = $rev_a ${VIBROBED_AB_FLAGS_A:-}, B = $rev_b ${VIBROBED_AB_FLAGS_B:-}, engine_speed $*"
 
 ns_of() { awk '/^granules/ {print $8}'; }
 : >"$dir/pairs.txt"
