@@ -14,7 +14,9 @@
 # median and geometric mean of B/A, and each build's fastest run. REV may be WORKTREE (the
 # working tree's files). VIBROBED_AB_FLAGS_A / _B: extra compiler and linker flags for one
 # build (e.g. -flto). VIBROBED_AB_SHARED=1: the core as a shared library, as CMake builds it
-# for the node and the benchmarks (position-independent code). Scratch: VIBROBED_AB_DIR (default /tmp/vibrobed-ab).
+# for the node and the benchmarks (position-independent code). Scratch: VIBROBED_AB_DIR
+# (default /tmp/vibrobed-ab). Bash reads a script as it runs it: editing this file during a run
+# breaks the run (run a copy to keep editing).
 set -eo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 4 ] || [ "$4" != "--" ]; then
@@ -52,8 +54,10 @@ build() {  # build REV NAME: $dir/NAME/engine_speed
   done
   wait
   if [ -n "$pic" ]; then  # as CMake builds it: the core a shared library
+    local core=() o
+    for o in "$out"/obj/*.o; do [[ $o == */engine_speed.o ]] || core+=("$o"); done
     # shellcheck disable=SC2086
-    g++ -O3 $flags -shared $(ls "$out"/obj/*.o | grep -v engine_speed.o) -o "$out/libcore.so"
+    g++ -O3 $flags -shared "${core[@]}" -o "$out/libcore.so"
     # shellcheck disable=SC2086
     g++ -O3 $flags "$out/obj/engine_speed.o" -L"$out" -lcore -Wl,-rpath,"$out" \
       -o "$out/engine_speed"
